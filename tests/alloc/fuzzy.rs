@@ -2,10 +2,7 @@
 //! thousands of evaluations (sampled and exact, Mamdani with polynomial and
 //! smooth shapes, every aggregation, Sugeno) after the workspace is made.
 
-#[path = "common/counting_allocator.rs"]
-mod counting_allocator;
-
-use counting_allocator::allocations_during as allocations;
+use crate::counting_allocator::allocations_during as allocations;
 
 use spw::fuzzy::{
     AggMethod, CompiledSystem, DefuzzMethod, FuzzySystem, ImpMethod, Resolution,

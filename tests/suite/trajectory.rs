@@ -1,11 +1,8 @@
 //! Checks of the reference trajectories: analytic derivatives against central
 //! finite differences, exact boundary conditions and geometry, the spline's
 //! exactness and accuracy, the CSV loader's errors, the joint-space image of a
-//! task path, the pre-run check, the scenario configuration, and that
-//! evaluation allocates nothing.
-
-#[path = "common/counting_allocator.rs"]
-mod counting_allocator;
+//! task path, the pre-run check, the scenario configuration.
+//! (That evaluation allocates nothing is in the `alloc` test binary.)
 
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
@@ -20,8 +17,6 @@ use spw::trajectory::{
     TaskPoint, TaskSpace, TaskTrajectory, TrajectoryConfig, WorkingModeConfig, check_trajectory,
     quintic_scaling,
 };
-
-use counting_allocator::allocations_during;
 
 // ---------------------------------------------------------------------------
 // Helpers
@@ -974,47 +969,6 @@ fn config_rejects_unknown_keys_and_bad_values_by_name() {
         let e = cfg.build(&mech, base).err().unwrap().to_string();
         assert!(e.contains(expected), "expected `{expected}` in `{e}`");
     }
-}
-
-// ---------------------------------------------------------------------------
-// No allocation at evaluation
-
-#[test]
-fn evaluation_allocates_nothing() {
-    let mech = Mechanism::default();
-    let times = uneven_times(50);
-    let q: Vec<_> = times.iter().map(|&t| wavy(t)).collect();
-    let csv = JointCsv::from_samples(&times, &q, &mech).unwrap();
-    let paper = TaskSpace::new(mech.clone(), PaperTrajectory::default(), KNEE_OUT);
-    let circle = TaskSpace::new(mech.clone(), tilted_circle(), KNEE_OUT);
-    let quintic = TaskSpace::new(mech.clone(), quintic(), KNEE_OUT);
-    let boxed: Box<dyn JointTrajectory> = TrajectoryConfig::default()
-        .build(&mech, Path::new("."))
-        .unwrap();
-    let trajectories: [&dyn JointTrajectory; 5] = [&csv, &paper, &circle, &quintic, &boxed];
-    // The counter sees an allocation when there is one.
-    assert_eq!(
-        allocations_during(|| drop(std::hint::black_box(vec![1u8]))),
-        1
-    );
-    let mut sink = 0.0;
-    let n = allocations_during(|| {
-        for traj in trajectories {
-            for k in 0..200 {
-                let t = traj.duration() * k as f64 / 199.0;
-                let jp = traj.joint_point(t).unwrap();
-                let p = traj.task_position(t).unwrap();
-                sink += jp.q.x + jp.qd.y + jp.qdd.z + p.z;
-            }
-        }
-    });
-    assert!(sink.is_finite());
-    assert_eq!(n, 0, "allocations during evaluation");
-    // The pre-run check allocates nothing either on success.
-    let n = allocations_during(|| {
-        check_trajectory(&mech, &paper, 0.01, 100.0).unwrap();
-    });
-    assert_eq!(n, 0, "allocations during check_trajectory");
 }
 
 #[test]

@@ -5,9 +5,7 @@
 //! linear outputs, and MATLAB's fallbacks (no rule fires, zero area,
 //! inputs outside their range).
 
-mod fuzzy_support;
-
-use fuzzy_support as reference;
+use super::support as reference;
 use spw::fuzzy::{
     AggMethod, AndMethod, CompiledSystem, Connection, DefuzzMethod, FisKind, FuzzySystem,
     ImpMethod, MembershipFunction, OrMethod, Resolution, Rule, Term, Variable,

@@ -1,10 +1,7 @@
 //! The closed loop allocates nothing per step: a counting global allocator
 //! sees the same number of allocations in a run of 0.1 s and one of 2 s.
 
-#[path = "common/counting_allocator.rs"]
-mod counting_allocator;
-
-use counting_allocator::allocations;
+use crate::counting_allocator::allocations;
 
 use spw::scenario::Scenario;
 use spw::sim::simulate;

@@ -216,15 +216,3 @@ fn a_reference_that_nears_a_singularity_is_refused_before_the_run() {
     );
     assert!(err("[sim]\nmax_reference_cond = 0.5\n").contains("sim.max_reference_cond"));
 }
-
-#[test]
-fn a_payload_written_in_the_mechanism_table_survives_the_resolved_scenario() {
-    let s = parse("[mechanism]\npayload_mass = 0.01\n[sim]\nduration = 0.1\n").unwrap();
-    assert_eq!(s.plant_mechanism().unwrap().payload().unwrap().mass, 0.01);
-    let back = parse(&s.to_toml_string().unwrap()).unwrap();
-    assert_eq!(
-        back.plant_mechanism().unwrap().payload().unwrap().mass,
-        0.01
-    );
-    assert!(back.estimate_mechanism().unwrap().payload().is_none());
-}

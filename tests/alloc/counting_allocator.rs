@@ -1,7 +1,7 @@
 //! A counting global allocator for the tests that show a hot path allocates
 //! nothing. Counting is per thread, so tests running in parallel do not see
-//! each other's allocations. Include it in a test binary with
-//! `#[path = "common/counting_allocator.rs"] mod counting_allocator;`.
+//! each other's allocations. It is the global allocator of the
+//! `alloc` test binary only, so the other tests run at full speed.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -1,10 +1,7 @@
 //! Control steps allocate nothing: a counting global allocator watches every
 //! controller over a stretch of the paper's path, after one warm-up step.
 
-#[path = "common/counting_allocator.rs"]
-mod counting_allocator;
-
-use counting_allocator::allocations;
+use crate::counting_allocator::allocations;
 use std::sync::Arc;
 
 use nalgebra::Vector3;

@@ -2,9 +2,7 @@
 //! by hand, the shipped .fis file, MATLAB's sampled numerics to 1e-12 and
 //! the exact continuous mode against an adaptive-quadrature reference.
 
-mod fuzzy_support;
-
-use fuzzy_support as reference;
+use super::support as reference;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use spw::fuzzy::{

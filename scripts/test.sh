@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Every test of the project, from a fresh clone: the README's test command,
+# and what .ci/run calls after the formatting and lint checks.
+#
+# It sets up what the tests need, idempotently (quick when already there),
+# and never skips a part: a tool that cannot be set up is a failure that
+# says how to install it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# The Rust tests: the library, the CLI end to end, the allocation tests.
+cargo test --release
