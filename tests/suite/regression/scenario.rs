@@ -1,6 +1,4 @@
-//! Defects found once, each pinned by a test named after it, so that it
-//! cannot come back unseen. A new regression test goes here, named after the
-//! defect (what went wrong), not after the fix.
+//! Defects of scenario files and their runs.
 
 use std::path::Path;
 

@@ -1,0 +1,5 @@
+//! Defects found once, each pinned by a test named after it (what went
+//! wrong, not the fix), so that it cannot come back unseen. One file per
+//! area of `src/`; a new regression test goes into the file of its area.
+
+mod scenario;
