@@ -44,3 +44,38 @@ fn lumped_terms(b: divan::Bencher) {
     let (q, qd) = state();
     b.bench(|| model.evaluate(black_box(&q), black_box(&qd)).unwrap().1);
 }
+
+/// The body-by-body sums the regrouped `terms` replaced (the test suite's
+/// reference), with the kinematics: the "before" of `full_terms`.
+#[divan::bench]
+fn full_terms_reference(b: divan::Bencher) {
+    let model = FullModel::new(Mechanism::default());
+    let (q, qd) = state();
+    b.bench(|| {
+        let k = spw::kinematics::KinematicsData::compute(
+            model.mechanism(),
+            black_box(&q),
+            black_box(&qd),
+        )
+        .unwrap();
+        model.terms_reference(&k)
+    });
+}
+
+/// `terms` alone, from a computed `KinematicsData`.
+#[divan::bench]
+fn full_terms_from_kinematics(b: divan::Bencher) {
+    let model = FullModel::new(Mechanism::default());
+    let (q, qd) = state();
+    let k = spw::kinematics::KinematicsData::compute(model.mechanism(), &q, &qd).unwrap();
+    b.bench(|| model.terms(black_box(&k)));
+}
+
+/// `terms_reference` alone, from a computed `KinematicsData`.
+#[divan::bench]
+fn full_terms_reference_from_kinematics(b: divan::Bencher) {
+    let model = FullModel::new(Mechanism::default());
+    let (q, qd) = state();
+    let k = spw::kinematics::KinematicsData::compute(model.mechanism(), &q, &qd).unwrap();
+    b.bench(|| model.terms_reference(black_box(&k)));
+}

@@ -7,12 +7,14 @@
 mod differential;
 mod forward;
 mod inverse;
+mod motion;
 mod singularity;
 pub mod workspace;
 
 pub use differential::KinematicsData;
 pub use forward::{Pose, forward_kinematics, platform_rotation, spherical_joints};
 pub use inverse::{inverse_kinematics, leg_angle};
+pub use motion::Motion;
 pub use singularity::{SingularityLimits, SingularityMeasures, singularity_measures};
 
 use nalgebra::Vector3;

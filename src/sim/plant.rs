@@ -5,9 +5,8 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::integrator::State;
-use crate::dynamics::{Dynamics, FullModel};
+use crate::dynamics::FullModel;
 use crate::error::{Error, Result};
-use crate::kinematics::KinematicsData;
 
 /// Joint friction `tau_f = b qd + f_c tanh(qd / v_s)`: viscous plus Coulomb,
 /// the Coulomb step smoothed over `v_s` so that the equations stay smooth for
@@ -164,10 +163,8 @@ impl Plant {
     pub fn derivative(&self, t: f64, x: &State, tau: &Vector3<f64>) -> Result<State> {
         let q = x.fixed_rows::<3>(0).into_owned();
         let qd = x.fixed_rows::<3>(3).into_owned();
-        let k = KinematicsData::compute(self.model.mechanism(), &q, &qd)?;
-        let terms = self.model.terms(&k);
         let net = tau + self.disturbance.torque(t) - self.friction.torque(&qd);
-        let qdd = terms.forward_dynamics(&net)?;
+        let qdd = self.model.acceleration(&q, &qd, &net)?;
         let mut d = State::zeros();
         d.fixed_rows_mut::<3>(0).copy_from(&qd);
         d.fixed_rows_mut::<3>(3).copy_from(&qdd);

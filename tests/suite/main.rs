@@ -8,6 +8,7 @@
 mod cli;
 mod control;
 mod dynamics;
+mod fast_path;
 mod fuzzy;
 mod kinematics;
 mod regression;

@@ -1,0 +1,205 @@
+//! The fast evaluations against the slower formulas they replace, at random
+//! states: `FullModel::terms` (the sums regrouped) against
+//! `FullModel::terms_reference` (body by body), to 1e-13 relative (normwise:
+//! `|new - old| <= 1e-13 |old|` for `M`, `c`, `g`, and for the forward
+//! dynamics relative to the size of the terms it sums).
+//! The reference formulas are the model's definition (docs/model.md section
+//! 4), checked by physics in `dynamics.rs`.
+
+use nalgebra::{Matrix3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use spw::dynamics::{Dynamics, FullModel};
+use spw::kinematics::{KNEE_OUT, KinematicsData, Motion, inverse_kinematics, singularity_measures};
+use spw::{Mechanism, MechanismConfig};
+
+const TOL: f64 = 1e-13;
+
+fn mechanisms() -> Vec<(&'static str, Mechanism)> {
+    let default = Mechanism::default();
+    let p = default.params().clone();
+    let l = default.link_length();
+    let config = |c: MechanismConfig| c.build().unwrap();
+    vec![
+        ("default", default),
+        (
+            "driven link without inertia",
+            config(MechanismConfig {
+                driven_link_inertia: Some(0.0),
+                ..Default::default()
+            }),
+        ),
+        (
+            "driven link as two halves (delta = 0)",
+            config(MechanismConfig {
+                driven_link_inertia: Some(p.driven_mass * l * l / 4.0),
+                ..Default::default()
+            }),
+        ),
+        (
+            "heavy links, light platform, payload",
+            config(MechanismConfig {
+                master_mass: Some(0.2),
+                driven_mass: Some(0.3),
+                platform_mass: Some(0.01),
+                payload_mass: Some(0.03),
+                payload_offset: Some([0.004, -0.003, 0.012]),
+                payload_inertia: Some([
+                    [2e-6, 1e-7, -2e-7],
+                    [1e-7, 3e-6, 3e-7],
+                    [-2e-7, 3e-7, 1.5e-6],
+                ]),
+                ..Default::default()
+            }),
+        ),
+    ]
+}
+
+/// Random states across the workspace (cond J up to 1e3), rates up to 20 rad/s.
+fn states(mech: &Mechanism, count: usize, seed: u64) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(count);
+    while out.len() < count {
+        let p = Vector3::new(
+            rng.random_range(-0.12..0.12),
+            rng.random_range(-0.12..0.12),
+            rng.random_range(0.0..0.2),
+        );
+        let Ok(q) = inverse_kinematics(mech, &p, KNEE_OUT) else {
+            continue;
+        };
+        let Ok(s) = singularity_measures(mech, &q) else {
+            continue;
+        };
+        if s.cond_j > 1e3 {
+            continue;
+        }
+        let qd = Vector3::from_fn(|_, _| rng.random_range(-20.0..20.0));
+        out.push((q, qd));
+    }
+    out
+}
+
+fn rel_m(new: &Matrix3<f64>, old: &Matrix3<f64>) -> f64 {
+    (new - old).norm() / old.norm()
+}
+
+fn rel_v(new: &Vector3<f64>, old: &Vector3<f64>) -> f64 {
+    (new - old).norm() / old.norm()
+}
+
+#[test]
+fn regrouped_full_model_terms_equal_the_body_by_body_sums() {
+    for (name, mech) in mechanisms() {
+        let model = FullModel::new(mech.clone());
+        let mut worst = [0.0f64; 4];
+        for (q, qd) in states(&mech, 2000, 16) {
+            let k = KinematicsData::compute(&mech, &q, &qd).unwrap();
+            let new = model.terms(&k);
+            let old = model.terms_reference(&k);
+            let tau = Vector3::new(0.05, -0.04, 0.06);
+            let qdd_new = new.forward_dynamics(&tau).unwrap();
+            let qdd_old = old.forward_dynamics(&tau).unwrap();
+            let errs = [
+                rel_m(&new.mass_matrix, &old.mass_matrix),
+                rel_v(&new.velocity_product, &old.velocity_product),
+                rel_v(&new.gravity, &old.gravity),
+                // Relative to the size of the terms M^{-1} tau, M^{-1} c, M^{-1} g
+                // whose sum qdd is: where they cancel, qdd itself carries no more digits.
+                (qdd_new - qdd_old).norm()
+                    / (old.mass_matrix.try_inverse().unwrap().norm()
+                        * (tau.norm() + old.velocity_product.norm() + old.gravity.norm())),
+            ];
+            for (w, e) in worst.iter_mut().zip(errs) {
+                *w = w.max(e);
+            }
+            assert!(
+                errs.iter().all(|e| *e <= TOL),
+                "{name}: q = {q:?}, qd = {qd:?}: relative differences (M, c, g, qdd) = {errs:?}"
+            );
+        }
+        // Not suspiciously equal either: the sums are regrouped, so the last bits differ.
+        assert!(worst[0] > 0.0, "{name}: worst {worst:?}");
+        eprintln!("{name}: worst relative differences (M, c, g, qdd) = {worst:?}");
+    }
+}
+
+#[test]
+fn motion_equals_the_kinematics_data_it_abridges() {
+    let mech = Mechanism::default();
+    for (q, qd) in states(&mech, 2000, 17) {
+        let k = KinematicsData::compute(&mech, &q, &qd).unwrap();
+        let m = Motion::compute(&mech, &q, &qd).unwrap();
+        let full = Motion::from(&k);
+        let errs = [
+            rel_v(&m.p, &full.p),
+            rel_m(&m.jacobian, &full.jacobian),
+            rel_v(&m.jacobian_dot_qd, &full.jacobian_dot_qd),
+            rel_v(&m.omega, &full.omega),
+            rel_v(&m.omega_jacobian_dot_qd, &full.omega_jacobian_dot_qd),
+        ];
+        assert!(
+            errs.iter().all(|e| *e <= TOL),
+            "q = {q:?}, qd = {qd:?}: relative differences (p, J, dJ qd, omega, dJ_w qd) = {errs:?}"
+        );
+        assert!(rel_v(&m.n, &full.n) <= TOL);
+        assert_eq!((m.knees, m.knee_tangents), (full.knees, full.knee_tangents));
+    }
+}
+
+/// The fused stage (`Motion`, regrouped terms, `L D L^T` solve) against the
+/// chain it replaces (`KinematicsData`, body-by-body terms, nalgebra's Cholesky).
+#[test]
+fn fused_acceleration_equals_the_reference_chain() {
+    for (name, mech) in mechanisms() {
+        let model = FullModel::new(mech.clone());
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
+        for (q, qd) in states(&mech, 2000, 19) {
+            let tau = Vector3::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let k = KinematicsData::compute(&mech, &q, &qd).unwrap();
+            let old = model.terms_reference(&k);
+            let qdd_old = old.forward_dynamics(&tau).unwrap();
+            let qdd_new = model.acceleration(&q, &qd, &tau).unwrap();
+            let scale = old.mass_matrix.try_inverse().unwrap().norm()
+                * (tau.norm() + old.velocity_product.norm() + old.gravity.norm());
+            let e = (qdd_new - qdd_old).norm() / scale;
+            assert!(e <= TOL, "{name}: q = {q:?}, qd = {qd:?}: {e:e}");
+            assert_eq!(model.forward_dynamics(&q, &qd, &tau).unwrap(), qdd_new);
+        }
+    }
+}
+
+/// What the kinematics refuses, the fused stage refuses with the same error.
+#[test]
+fn fused_acceleration_fails_as_the_reference_chain_does() {
+    let mech = Mechanism::default();
+    let model = FullModel::new(mech.clone());
+    let tau = Vector3::zeros();
+    let cases = [
+        (Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros()),
+        (
+            Vector3::new(0.3, 0.4, 0.5),
+            Vector3::new(0.0, f64::INFINITY, 0.0),
+        ),
+        (
+            Vector3::new(1.2, 1.2, 1.2),
+            Vector3::new(1e200, 1e200, -1e200),
+        ),
+        (
+            Vector3::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+            Vector3::zeros(),
+        ),
+        (Vector3::new(-1.5, -1.5, -1.5), Vector3::zeros()),
+    ];
+    for (q, qd) in cases {
+        let old = KinematicsData::compute(&mech, &q, &qd).map(|k| model.terms_reference(&k));
+        let new = model.acceleration(&q, &qd, &tau);
+        match (old, new) {
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "q = {q:?}"),
+            (Ok(t), Ok(_)) => {
+                t.forward_dynamics(&tau).unwrap();
+            }
+            (a, b) => panic!("q = {q:?}: reference {a:?}, fused {b:?}"),
+        }
+    }
+}
