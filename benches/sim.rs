@@ -22,3 +22,10 @@ fn default_experiment_rk4_1ms(b: divan::Bencher) {
             .unwrap();
     b.bench(|| scenario.run(&mut |_| {}).unwrap().metrics.rms_task_error);
 }
+
+/// `timeseries.csv` of the default experiment (5,001 rows), into memory.
+#[divan::bench(sample_count = 20, sample_size = 1)]
+fn timeseries_csv_default(b: divan::Bencher) {
+    let result = Scenario::default().run(&mut |_| {}).unwrap().result;
+    b.bench(|| spw::report::run::timeseries_csv(&result).len());
+}

@@ -12,7 +12,7 @@ use crate::mechanism::Mechanism;
 /// payload, on the exact kinematics. Derivation in `docs/model.md`.
 ///
 /// [`Dynamics::terms`] evaluates the sums of the bodies in a regrouped form
-/// (see [`FullModel::motion_terms`]) that does a third of the arithmetic of the
+/// (see [`FullModel::motion_terms`]) that takes half the instructions of the
 /// body-by-body sums; [`FullModel::terms_reference`] keeps those sums, and the
 /// test suite holds the two equal to 1e-13.
 #[derive(Clone, Debug)]

@@ -34,31 +34,128 @@ pub fn timeseries_header() -> String {
 }
 
 /// `timeseries.csv`: one row per control step, SI units, every number at full
-/// precision (shortest round-trip formatting).
+/// precision (shortest round-trip formatting, byte for byte what Rust's `{}`
+/// prints: plain decimal notation, no exponent, no trailing `.0`).
 pub fn timeseries_csv(result: &SimResult) -> String {
-    let mut out = String::with_capacity(result.rows.len() * 600);
+    let mut out = String::with_capacity(result.rows.len() * 700 + 512);
     out.push_str(&timeseries_header());
     out.push('\n');
+    let mut buf = ryu::Buffer::new();
+    let mut row = [0.0; 34];
     for r in &result.rows {
-        let _ = write!(out, "{}", r.t);
         for i in 0..3 {
-            let _ = write!(
-                out,
-                ",{},{},{},{},{},{},{}",
-                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i], r.kp[i], r.kd[i]
-            );
+            row[7 * i..7 * i + 7].copy_from_slice(&[
+                r.q_ref[i],
+                r.q[i],
+                r.qd_ref[i],
+                r.qd[i],
+                r.tau[i],
+                r.kp[i],
+                r.kd[i],
+            ]);
+            row[28 + 2 * i] = r.q_measured[i];
+            row[29 + 2 * i] = r.qd_measured[i];
         }
-        let _ = write!(
-            out,
-            ",{},{},{},{},{},{},{}",
-            r.p_ref.x, r.p_ref.y, r.p_ref.z, r.p.x, r.p.y, r.p.z, r.task_error
-        );
-        for i in 0..3 {
-            let _ = write!(out, ",{},{}", r.q_measured[i], r.qd_measured[i]);
+        row[21..28].copy_from_slice(&[
+            r.p_ref.x,
+            r.p_ref.y,
+            r.p_ref.z,
+            r.p.x,
+            r.p.y,
+            r.p.z,
+            r.task_error,
+        ]);
+        push_decimal(&mut out, &mut buf, r.t);
+        for v in row {
+            out.push(',');
+            push_decimal(&mut out, &mut buf, v);
         }
-        let _ = writeln!(out, ",{}", r.saturated as u8);
+        out.push_str(if r.saturated { ",1\n" } else { ",0\n" });
     }
     out
+}
+
+/// `2^49`: from here on, [`push_decimal`] defers to `{}` (ties).
+const TIES_FROM: f64 = 562_949_953_421_312.0;
+
+/// Appends `x` as Rust's `{}` prints an `f64`: the shortest decimal that reads
+/// back as `x` (ryu's digits, which are the same shortest digits), laid out in
+/// plain notation (`0.0001`, `1000000`, `-0`, `NaN`, `inf`). About five times
+/// faster than `write!`, which matters for the 200,000 numbers of a run.
+#[doc(hidden)]
+pub fn push_decimal(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
+    // Two shortest decimals can be equally near x only when its exact decimal
+    // expansion has at most 18 significant digits, which for a double
+    // m 2^e (m >= 2^52 when normal) needs e >= -3, so |x| >= 2^49: there ryu
+    // (ties to even) and `{}` (ties away) may differ, and `{}` is used.
+    if !x.is_finite() || x.abs() >= TIES_FROM {
+        let _ = write!(out, "{x}");
+        return;
+    }
+    let s = buf.format_finite(x).as_bytes();
+    let (neg, s) = match s.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, s),
+    };
+    let (mantissa, exponent) = match s.iter().position(|&c| c == b'e') {
+        Some(i) => (&s[..i], parse_exponent(&s[i + 1..])),
+        None => (s, 0),
+    };
+    // The digits without the point, and the point's place among them.
+    let mut digits = [0u8; 24];
+    let mut len = 0;
+    let mut point = mantissa.len() as i32;
+    for &c in mantissa {
+        if c == b'.' {
+            point = len as i32;
+        } else {
+            digits[len] = c;
+            len += 1;
+        }
+    }
+    point += exponent;
+    let mut start = 0;
+    while start + 1 < len && digits[start] == b'0' {
+        start += 1;
+        point -= 1;
+    }
+    while len > start + 1 && digits[len - 1] == b'0' {
+        len -= 1;
+    }
+    let digits = &digits[start..len];
+    if neg {
+        out.push('-');
+    }
+    // digits are ASCII.
+    let text = std::str::from_utf8(digits).unwrap_or("0");
+    if digits == b"0" {
+        out.push('0');
+    } else if point <= 0 {
+        out.push_str("0.");
+        for _ in 0..-point {
+            out.push('0');
+        }
+        out.push_str(text);
+    } else if point as usize >= digits.len() {
+        out.push_str(text);
+        for _ in 0..point as usize - digits.len() {
+            out.push('0');
+        }
+    } else {
+        out.push_str(&text[..point as usize]);
+        out.push('.');
+        out.push_str(&text[point as usize..]);
+    }
+}
+
+fn parse_exponent(s: &[u8]) -> i32 {
+    let (sign, digits) = match s.split_first() {
+        Some((b'-', rest)) => (-1, rest),
+        _ => (1, s),
+    };
+    sign * digits
+        .iter()
+        .fold(0i32, |acc, &c| acc * 10 + (c - b'0') as i32)
 }
 
 /// `summary.json`: the metrics, how the run ended, and the integrator's work.
@@ -87,4 +184,61 @@ pub fn summary_json(name: &str, controller: &str, result: &SimResult, metrics: &
         json!(result.integrator_rejected),
     );
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn same_as_display(x: f64) {
+        let mut out = String::new();
+        push_decimal(&mut out, &mut ryu::Buffer::new(), x);
+        assert_eq!(out, format!("{x}"), "bits {:#x}", x.to_bits());
+    }
+
+    #[test]
+    fn decimals_are_byte_for_byte_those_of_display() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            1e-7,
+            1.5e-7,
+            123456.0,
+            1e16,
+            1.234e16,
+            1e21,
+            1e22,
+            1e-5,
+            1e-4,
+            0.001234,
+            1e300,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::EPSILON,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.30000000000000004,
+            2.5,
+            100.0,
+        ] {
+            same_as_display(x);
+            same_as_display(-x);
+        }
+        for e in -30..30 {
+            same_as_display(10f64.powi(e));
+            same_as_display(1.2345678901234567 * 10f64.powi(e));
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..200_000 {
+            // Any bit pattern, and numbers of the sizes a run logs.
+            same_as_display(f64::from_bits(rng.random()));
+            same_as_display(rng.random_range(-10.0..10.0) * 10f64.powi(rng.random_range(-12..6)));
+        }
+    }
 }

@@ -136,7 +136,10 @@ fn motion_equals_the_kinematics_data_it_abridges() {
             rel_m(&m.jacobian, &full.jacobian),
             rel_v(&m.jacobian_dot_qd, &full.jacobian_dot_qd),
             rel_v(&m.omega, &full.omega),
-            rel_v(&m.omega_jacobian_dot_qd, &full.omega_jacobian_dot_qd),
+            // dJ_w/dt qd = (2/|p|) (n x dJ qd - (n . dp) omega) is a difference:
+            // relative to the size of its two terms.
+            (m.omega_jacobian_dot_qd - full.omega_jacobian_dot_qd).norm() * k.p_norm
+                / (2.0 * (k.jacobian_dot_qd.norm() + k.n.dot(&k.p_dot).abs() * k.omega.norm())),
         ];
         assert!(
             errs.iter().all(|e| *e <= TOL),
@@ -202,4 +205,39 @@ fn fused_acceleration_fails_as_the_reference_chain_does() {
             (a, b) => panic!("q = {q:?}: reference {a:?}, fused {b:?}"),
         }
     }
+}
+
+/// `timeseries.csv` of the default run, byte for byte what the `write!`
+/// formatting it replaced gives (Rust's `{}`, shortest round trip).
+#[test]
+fn timeseries_csv_is_byte_for_byte_the_display_formatting() {
+    use std::fmt::Write as _;
+    let result = spw::scenario::Scenario::default()
+        .run(&mut |_| {})
+        .unwrap()
+        .result;
+    let mut old = spw::report::run::timeseries_header();
+    old.push('\n');
+    for r in &result.rows {
+        let _ = write!(old, "{}", r.t);
+        for i in 0..3 {
+            let _ = write!(
+                old,
+                ",{},{},{},{},{},{},{}",
+                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i], r.kp[i], r.kd[i]
+            );
+        }
+        let _ = write!(
+            old,
+            ",{},{},{},{},{},{},{}",
+            r.p_ref.x, r.p_ref.y, r.p_ref.z, r.p.x, r.p.y, r.p.z, r.task_error
+        );
+        for i in 0..3 {
+            let _ = write!(old, ",{},{}", r.q_measured[i], r.qd_measured[i]);
+        }
+        let _ = writeln!(old, ",{}", r.saturated as u8);
+    }
+    assert_eq!(result.rows.len(), 5001);
+    let new = spw::report::run::timeseries_csv(&result);
+    assert!(new == old, "the CSV bytes differ");
 }
