@@ -75,20 +75,35 @@ pub fn timeseries_csv(result: &SimResult) -> String {
     out
 }
 
-/// `2^49`: from here on, [`push_decimal`] defers to `{}` (ties).
-const TIES_FROM: f64 = 562_949_953_421_312.0;
+/// The number of binary digits after the point of a finite, non-zero `x`
+/// (0 or less for an integer); large for zero.
+fn fractional_bits(x: f64) -> i64 {
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), exp - 1075)
+    };
+    if m == 0 {
+        return i64::MAX;
+    }
+    -(e + m.trailing_zeros() as i64)
+}
 
 /// Appends `x` as Rust's `{}` prints an `f64`: the shortest decimal that reads
 /// back as `x` (ryu's digits, which are the same shortest digits), laid out in
-/// plain notation (`0.0001`, `1000000`, `-0`, `NaN`, `inf`). About five times
-/// faster than `write!`, which matters for the 200,000 numbers of a run.
+/// plain notation (`0.0001`, `1000000`, `-0`, `NaN`, `inf`).
 #[doc(hidden)]
 pub fn push_decimal(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
-    // Two shortest decimals can be equally near x only when its exact decimal
-    // expansion has at most 18 significant digits, which for a double
-    // m 2^e (m >= 2^52 when normal) needs e >= -3, so |x| >= 2^49: there ryu
-    // (ties to even) and `{}` (ties away) may differ, and `{}` is used.
-    if !x.is_finite() || x.abs() >= TIES_FROM {
+    // Two shortest decimals can be equally near x (and ryu, ties to even, and
+    // `{}`, ties away, differ) only when the exact decimal expansion of x has
+    // at most 18 significant digits. A double with f fractional binary digits
+    // has exactly f fractional decimal digits, at least 0.69 f of them
+    // significant: so only for f <= 26. From f <= 30 on (integers, halves, ...)
+    // `{}` itself is used.
+    if !x.is_finite() || fractional_bits(x) <= 30 {
         let _ = write!(out, "{x}");
         return;
     }
@@ -239,6 +254,9 @@ mod tests {
             // Any bit pattern, and numbers of the sizes a run logs.
             same_as_display(f64::from_bits(rng.random()));
             same_as_display(rng.random_range(-10.0..10.0) * 10f64.powi(rng.random_range(-12..6)));
+            // Few fractional bits: where two shortest decimals can tie.
+            let k = rng.random_range(-(1i64 << 53)..(1i64 << 53)) as f64;
+            same_as_display(k / 2f64.powi(rng.random_range(0..60)));
         }
     }
 }
