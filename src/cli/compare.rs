@@ -217,7 +217,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
 /// Largest deviation of a run's joint error from the analytic solution of
 /// eq. 28 with the run's own (constant) gains, and the largest initial error.
 fn deviation_from_error_equation(rows: &[spw::sim::LogRow]) -> (f64, f64) {
-    let Some(first) = rows.first() else {
+    let Some((first, gains)) = rows.first().and_then(|r| Some((r, r.gains?))) else {
         return (f64::NAN, f64::NAN);
     };
     let e0 = first.q_ref - first.q;
@@ -225,7 +225,7 @@ fn deviation_from_error_equation(rows: &[spw::sim::LogRow]) -> (f64, f64) {
     let mut worst = 0.0f64;
     for r in rows {
         for i in 0..3 {
-            let exact = pd_error_response(first.kp[i], first.kd[i], e0[i], v0[i], r.t - first.t);
+            let exact = pd_error_response(gains.kp[i], gains.kd[i], e0[i], v0[i], r.t - first.t);
             worst = worst.max((r.q_ref[i] - r.q[i] - exact).abs());
         }
     }

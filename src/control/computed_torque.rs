@@ -82,10 +82,10 @@ impl Controller for ComputedTorque {
     fn step(&mut self, input: &ControlInput, dt: f64) -> Result<ControlOutput> {
         check_step(input, dt)?;
         let (_, terms) = self.estimate.evaluate(&input.q, &input.qd)?;
-        Ok(ControlOutput {
-            tau: computed_torque_law(&terms, input, &self.kp, &self.kd),
-            kp: self.kp,
-            kd: self.kd,
-        })
+        Ok(ControlOutput::with_gains(
+            computed_torque_law(&terms, input, &self.kp, &self.kd),
+            self.kp,
+            self.kd,
+        ))
     }
 }

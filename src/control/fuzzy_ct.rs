@@ -184,11 +184,11 @@ impl Controller for FuzzyComputedTorque {
         check_step(input, dt)?;
         let (_, terms) = self.estimate.evaluate(&input.q, &input.qd)?;
         let (kp, kd) = self.tuned_gains(&input.position_error(), &input.velocity_error())?;
-        Ok(ControlOutput {
-            tau: computed_torque_law(&terms, input, &kp, &kd),
+        Ok(ControlOutput::with_gains(
+            computed_torque_law(&terms, input, &kp, &kd),
             kp,
             kd,
-        })
+        ))
     }
 
     fn is_stateless(&self) -> bool {

@@ -52,17 +52,37 @@ impl ControlInput {
     }
 }
 
-/// What a controller commands for the next sampling period, with the gains it used.
+/// The PD gains a controller used at a step, per joint (units of the
+/// controller: N m/rad and N m s/rad for the PID, 1/s^2 and 1/s for the
+/// computed-torque laws; [`Controller::gain_units`] names them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PdGains {
+    /// Proportional gains `K_P`.
+    pub kp: Vector3<f64>,
+    /// Derivative gains `K_D`.
+    pub kd: Vector3<f64>,
+}
+
+/// What a controller commands for the next sampling period, with the gains it
+/// used when it has PD gains to report.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlOutput {
     /// Commanded joint torques, N m (before any actuator limit).
     pub tau: Vector3<f64>,
-    /// Proportional gains used at this step, per joint (units of the controller:
-    /// N m/rad for the PID, 1/s^2 for the computed-torque laws).
-    pub kp: Vector3<f64>,
-    /// Derivative gains used at this step, per joint (N m s/rad for the PID,
-    /// 1/s for the computed-torque laws).
-    pub kd: Vector3<f64>,
+    /// The PD gains used at this step; `None` for a law that has none (the
+    /// log then leaves its gain columns empty).
+    pub gains: Option<PdGains>,
+}
+
+impl ControlOutput {
+    /// A command with the PD gains that produced it.
+    #[inline]
+    pub fn with_gains(tau: Vector3<f64>, kp: Vector3<f64>, kd: Vector3<f64>) -> Self {
+        ControlOutput {
+            tau,
+            gains: Some(PdGains { kp, kd }),
+        }
+    }
 }
 
 /// A discrete-time joint controller, stepped once per sampling period.

@@ -162,10 +162,6 @@ impl Controller for Pid {
             }
         }
         self.integral = integral;
-        Ok(ControlOutput {
-            tau,
-            kp: g.kp,
-            kd: g.kd,
-        })
+        Ok(ControlOutput::with_gains(tau, g.kp, g.kd))
     }
 }

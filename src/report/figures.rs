@@ -102,9 +102,9 @@ pub fn tracking_error(rows: &[LogRow], who: &str) -> Figure {
 /// The gains used at every step (the paper's Fig. 11 for K_P, Fig. 12 for K_D).
 pub fn gains(rows: &[LogRow], who: &str, derivative: bool, unit: &str) -> Figure {
     let (name, pick): (&str, fn(&LogRow, usize) -> f64) = if derivative {
-        ("K_D", |r, i| r.kd[i])
+        ("K_D", |r, i| r.gains.map_or(f64::NAN, |g| g.kd[i]))
     } else {
-        ("K_P", |r, i| r.kp[i])
+        ("K_P", |r, i| r.gains.map_or(f64::NAN, |g| g.kp[i]))
     };
     let s = (0..3)
         .map(|i| {
@@ -135,8 +135,11 @@ pub fn write_run_figures(
 ) -> Result<()> {
     save_figure(&tracking(rows, who), dir, "tracking")?;
     save_figure(&tracking_error(rows, who), dir, "tracking_error")?;
-    save_figure(&gains(rows, who, false, gain_units.0), dir, "gain_kp")?;
-    save_figure(&gains(rows, who, true, gain_units.1), dir, "gain_kd")?;
+    // A controller without PD gains has no gain figures.
+    if rows.iter().any(|r| r.gains.is_some()) {
+        save_figure(&gains(rows, who, false, gain_units.0), dir, "gain_kp")?;
+        save_figure(&gains(rows, who, true, gain_units.1), dir, "gain_kd")?;
+    }
     Ok(())
 }
 

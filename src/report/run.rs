@@ -44,9 +44,16 @@ pub fn timeseries_csv(result: &SimResult) -> String {
         for i in 0..3 {
             let _ = write!(
                 out,
-                ",{},{},{},{},{},{},{}",
-                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i], r.kp[i], r.kd[i]
+                ",{},{},{},{},{}",
+                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]
             );
+            // A controller without PD gains leaves their columns empty.
+            match &r.gains {
+                Some(g) => {
+                    let _ = write!(out, ",{},{}", g.kp[i], g.kd[i]);
+                }
+                None => out.push_str(",,"),
+            }
         }
         let _ = write!(
             out,

@@ -1,25 +1,30 @@
 //! Closed-loop simulation: the plant integrated accurately between sampling
 //! instants, the controller sampled at its own rate with a zero-order hold,
 //! actuator torque limits, sensors, and a log of every control step.
+//!
+//! Three levels, each usable alone: [`Plant::advance`] holds a torque over an
+//! interval and integrates (an external controller's primitive);
+//! [`Simulation::step`] runs one control period of the closed loop (the
+//! caller owns the loop, as with MuJoCo's `mj_step`); [`simulate`] runs the
+//! loop to its end and keeps the log.
 
 pub mod integrator;
 pub mod metrics;
 pub mod plant;
 pub mod sensors;
+pub mod simulation;
 
 pub use integrator::{Integrator, IntegratorConfig, State};
 pub use metrics::Metrics;
-pub use plant::{Disturbance, Friction, Plant};
+pub use plant::{Disturbance, Friction, MAX_STEPS_PER_ADVANCE, Plant, split_state, state_from};
 pub use sensors::{SensorConfig, Sensors, VelocitySource};
+pub use simulation::{MAX_CONTROL_STEPS, Simulation, Step, simulate};
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::control::{ControlInput, Controller};
-use crate::dynamics::Dynamics;
+use crate::control::PdGains;
 use crate::error::{Error, Result};
-use crate::kinematics::forward_kinematics;
-use crate::trajectory::JointTrajectory;
 
 /// Settings of a run (the `[sim]` table of a scenario).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,6 +106,7 @@ impl SimSettings {
             ));
         }
         self.integrator.validate()?;
+        plant::check_steps_per_period(&self.integrator, 1.0 / r, "1 / sim.control_rate")?;
         for v in self.torque_limit {
             if v.is_nan() || v <= 0.0 {
                 return Err(Error::invalid(
@@ -151,8 +157,8 @@ pub struct LogRow {
     pub qd: Vector3<f64>,
     /// Torque applied from this row's `t` until the next row's (after the limit).
     pub tau: Vector3<f64>,
-    pub kp: Vector3<f64>,
-    pub kd: Vector3<f64>,
+    /// The PD gains the controller used at this step, if it reports any.
+    pub gains: Option<PdGains>,
     pub p_ref: Vector3<f64>,
     pub p: Vector3<f64>,
     /// `|p_ref - p|`, m.
@@ -198,199 +204,4 @@ pub struct SimResult {
     pub integrator_steps: usize,
     pub integrator_rejected: usize,
     pub saturated_steps: usize,
-}
-
-fn classify(e: &Error) -> Failure {
-    match e {
-        Error::Singular { .. } => Failure::Singular,
-        Error::Unreachable { .. } | Error::Input(_) => Failure::LeftWorkspace,
-        _ => Failure::Diverged,
-    }
-}
-
-/// Runs the closed loop: at each sampling instant `t_k = k / control_rate`
-/// the sensors read the plant, the controller commands a torque, the limit
-/// clips it, and the plant is integrated to `t_{k+1}` with that torque held.
-///
-/// Errors before the first step (bad settings, a reference that fails at
-/// `t = 0`) are `Err`; a failure during the run stops it with the log kept.
-/// `progress` is called with the completed fraction now and then.
-pub fn simulate(
-    plant: &Plant,
-    controller: &mut dyn Controller,
-    reference: &dyn JointTrajectory,
-    settings: &SimSettings,
-    progress: &mut dyn FnMut(f64),
-) -> Result<SimResult> {
-    settings.validate()?;
-    let mech = plant.model.mechanism();
-    let duration = settings.duration.unwrap_or(reference.duration());
-    let dt = 1.0 / settings.control_rate;
-    let steps = (duration / dt).round() as usize;
-    if steps == 0 {
-        return Err(Error::invalid(
-            "sim.duration",
-            duration,
-            "is shorter than one control period",
-        ));
-    }
-    let continuous = settings.hold == Hold::Continuous;
-    if continuous && !controller.is_stateless() {
-        return Err(Error::invalid(
-            "sim.hold",
-            "\"continuous\"",
-            format!(
-                "needs a stateless controller; {} keeps state between steps",
-                controller.name()
-            ),
-        ));
-    }
-    if continuous && !settings.sensors.is_ideal() {
-        return Err(Error::invalid(
-            "sim.hold",
-            "\"continuous\"",
-            "needs ideal sensors (no noise, quantization or differencing)",
-        ));
-    }
-    let mut integ = Integrator::new(settings.integrator)?;
-    let mut sensors = Sensors::new(settings.sensors)?;
-    controller.reset();
-    let r0 = reference.joint_point(0.0)?;
-    let mut x = State::zeros();
-    x.fixed_rows_mut::<3>(0)
-        .copy_from(&(r0.q + Vector3::from(settings.initial_offset)));
-    x.fixed_rows_mut::<3>(3).copy_from(&r0.qd);
-    let limit = Vector3::from(settings.torque_limit);
-    let mut rows = Vec::with_capacity(steps + 1);
-    let mut saturated_steps = 0;
-    let mut outcome = Outcome::Completed;
-    let report_every = (steps / 100).max(1);
-    for k in 0..=steps {
-        let t = k as f64 * dt;
-        let q = x.fixed_rows::<3>(0).into_owned();
-        let qd = x.fixed_rows::<3>(3).into_owned();
-        let stop = |failure, message: String| Outcome::Stopped {
-            t,
-            failure,
-            message,
-        };
-        let pose = match forward_kinematics(mech, &q) {
-            Ok(p) => p,
-            Err(e) => {
-                outcome = stop(classify(&e), format!("the plant at t = {t:.4} s: {e}"));
-                break;
-            }
-        };
-        let (reference_point, p_ref) = match reference
-            .joint_point(t)
-            .and_then(|r| Ok((r, reference.task_position(t)?)))
-        {
-            Ok(v) => v,
-            Err(e) => {
-                outcome = stop(
-                    Failure::LeftWorkspace,
-                    format!("the reference at t = {t:.4} s: {e}"),
-                );
-                break;
-            }
-        };
-        let (q_measured, qd_measured) = sensors.measure(&q, &qd, dt);
-        let input = ControlInput {
-            t,
-            reference: reference_point,
-            q: q_measured,
-            qd: qd_measured,
-        };
-        let command = match controller.step(&input, dt) {
-            Ok(c) if c.tau.iter().all(|v| v.is_finite()) => c,
-            Ok(_) => {
-                outcome = stop(
-                    Failure::Controller,
-                    format!("the controller commanded a non-finite torque at t = {t:.4} s"),
-                );
-                break;
-            }
-            Err(e) => {
-                outcome = stop(
-                    Failure::Controller,
-                    format!("the controller at t = {t:.4} s: {e}"),
-                );
-                break;
-            }
-        };
-        let tau = command.tau.zip_map(&limit, |u, l| u.clamp(-l, l));
-        let saturated = tau != command.tau;
-        saturated_steps += saturated as usize;
-        rows.push(LogRow {
-            t,
-            q_ref: reference_point.q,
-            q,
-            qd_ref: reference_point.qd,
-            qd,
-            tau,
-            kp: command.kp,
-            kd: command.kd,
-            p_ref,
-            p: pose.position,
-            task_error: (p_ref - pose.position).norm(),
-            q_measured,
-            qd_measured,
-            saturated,
-        });
-        if k == steps {
-            break;
-        }
-        let advanced = if continuous {
-            let mut f = |s: f64, state: &State| {
-                let input = ControlInput {
-                    t: s,
-                    reference: reference.joint_point(s)?,
-                    q: state.fixed_rows::<3>(0).into_owned(),
-                    qd: state.fixed_rows::<3>(3).into_owned(),
-                };
-                let u = controller
-                    .step(&input, dt)?
-                    .tau
-                    .zip_map(&limit, |u, l| u.clamp(-l, l));
-                plant.derivative(s, state, &u)
-            };
-            integ.advance(&mut f, t, t + dt, &mut x)
-        } else {
-            let mut f = |s: f64, state: &State| plant.derivative(s, state, &tau);
-            integ.advance(&mut f, t, t + dt, &mut x)
-        };
-        if let Err(e) = advanced {
-            outcome = stop(
-                classify(&e),
-                format!("the plant between t = {t:.4} s and {:.4} s: {e}", t + dt),
-            );
-            break;
-        }
-        if x.iter().any(|v| !v.is_finite()) || x.fixed_rows::<3>(3).amax() > settings.max_joint_rate
-        {
-            outcome = Outcome::Stopped {
-                t: t + dt,
-                failure: Failure::Diverged,
-                message: format!(
-                    "diverged at t = {:.4} s: joint rates {:?} rad/s exceed {} rad/s",
-                    t + dt,
-                    x.fixed_rows::<3>(3).as_slice(),
-                    settings.max_joint_rate
-                ),
-            };
-            break;
-        }
-        if k % report_every == 0 {
-            progress(k as f64 / steps as f64);
-        }
-    }
-    progress(1.0);
-    Ok(SimResult {
-        rows,
-        outcome,
-        control_period: dt,
-        integrator_steps: integ.steps,
-        integrator_rejected: integ.rejected,
-        saturated_steps,
-    })
 }

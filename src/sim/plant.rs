@@ -1,12 +1,13 @@
-//! The plant: the full rigid-body model with the joint friction and the
-//! bounded disturbance of a real machine.
+//! The plant: a dynamics model (the full rigid-body model by default) with
+//! the joint friction and the bounded disturbance of a real machine, and the
+//! call that holds a torque over an interval and integrates it.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::integrator::State;
+use super::integrator::{Integrator, IntegratorConfig, State};
 use crate::dynamics::{Dynamics, FullModel};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ensure_finite};
 use crate::kinematics::KinematicsData;
 
 /// Joint friction `tau_f = b qd + f_c tanh(qd / v_s)`: viscous plus Coulomb,
@@ -139,16 +140,41 @@ impl Disturbance {
     }
 }
 
-/// The machine being controlled.
+/// Most integrator steps one [`Plant::advance`] or one control period may
+/// take: `ceil(dt / step)` above this is refused before any work, so that a
+/// tiny step cannot hang a run (docs/simulation.md).
+pub const MAX_STEPS_PER_ADVANCE: f64 = 1e4;
+
+/// The machine being controlled: a dynamics model (the full rigid-body model
+/// by default, or any [`Dynamics`], such as the paper's lumped estimate) with
+/// the joint friction and the disturbance of a real machine.
 #[derive(Clone, Debug)]
-pub struct Plant {
-    pub model: FullModel,
+pub struct Plant<D: Dynamics = FullModel> {
+    pub model: D,
     pub friction: Friction,
     pub disturbance: Disturbance,
 }
 
-impl Plant {
-    pub fn new(model: FullModel, friction: Friction, disturbance: Disturbance) -> Result<Self> {
+/// The state `x = [q, qd]` from joint angles (rad) and rates (rad/s).
+#[inline]
+pub fn state_from(q: &Vector3<f64>, qd: &Vector3<f64>) -> State {
+    let mut x = State::zeros();
+    x.fixed_rows_mut::<3>(0).copy_from(q);
+    x.fixed_rows_mut::<3>(3).copy_from(qd);
+    x
+}
+
+/// The joint angles (rad) and rates (rad/s) of a state `x = [q, qd]`.
+#[inline]
+pub fn split_state(x: &State) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        x.fixed_rows::<3>(0).into_owned(),
+        x.fixed_rows::<3>(3).into_owned(),
+    )
+}
+
+impl<D: Dynamics> Plant<D> {
+    pub fn new(model: D, friction: Friction, disturbance: Disturbance) -> Result<Self> {
         friction.validate()?;
         disturbance.validate()?;
         Ok(Plant {
@@ -159,18 +185,130 @@ impl Plant {
     }
 
     /// `dx/dt` for the state `x = [q, qd]` under the applied torque `tau`:
-    /// `M qdd = tau + tau_d(t) - tau_f(qd) - c - g`.
+    /// `M qdd = tau + tau_d(t) - tau_f(qd) - c - g` (eq. 25 with the
+    /// friction and the disturbance of the machine).
     #[inline]
     pub fn derivative(&self, t: f64, x: &State, tau: &Vector3<f64>) -> Result<State> {
-        let q = x.fixed_rows::<3>(0).into_owned();
-        let qd = x.fixed_rows::<3>(3).into_owned();
+        let (q, qd) = split_state(x);
         let k = KinematicsData::compute(self.model.mechanism(), &q, &qd)?;
         let terms = self.model.terms(&k);
         let net = tau + self.disturbance.torque(t) - self.friction.torque(&qd);
         let qdd = terms.forward_dynamics(&net)?;
-        let mut d = State::zeros();
-        d.fixed_rows_mut::<3>(0).copy_from(&qd);
-        d.fixed_rows_mut::<3>(3).copy_from(&qdd);
-        Ok(d)
+        Ok(state_from(&qd, &qdd))
     }
+
+    /// Holds the torque `tau` (N m) for `dt` seconds from the state `x` at
+    /// time `t` and returns the state at `t + dt`: the primitive an external
+    /// controller steps the plant with (one call per control period, as the
+    /// closed loop of [`super::Simulation`] does under the zero-order hold).
+    ///
+    /// `integrator` is the plant's integrator; it subdivides `dt` into its
+    /// own steps (RK4 shortens the last one so that the call lands on
+    /// `t + dt`; Dormand-Prince carries its step size over from the previous
+    /// call) and counts its work. Calling this with the torques a closed-loop
+    /// run logged reproduces that run's states exactly.
+    ///
+    /// Errors, never a NaN: a non-finite input or a non-positive `dt`
+    /// ([`Error::InvalidParameter`]); more than [`MAX_STEPS_PER_ADVANCE`]
+    /// integrator steps; a state the kinematics refuses on the way
+    /// ([`Error::Singular`], [`Error::Unreachable`]); a state that becomes
+    /// non-finite ([`Error::Numerical`]).
+    ///
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use spw::Mechanism;
+    /// use spw::dynamics::FullModel;
+    /// use spw::sim::{Disturbance, Friction, Integrator, IntegratorConfig, Plant, state_from};
+    ///
+    /// let plant = Plant::new(
+    ///     FullModel::new(Mechanism::default()),
+    ///     Friction::default(),
+    ///     Disturbance::default(),
+    /// )?;
+    /// let mut integrator = Integrator::new(IntegratorConfig::Rk4 { step: 1e-4 })?;
+    /// // At rest at the home pose (the knee-out mode of q = 0), with no torque:
+    /// // gravity starts to move the wrist.
+    /// let x0 = state_from(&Vector3::zeros(), &Vector3::zeros());
+    /// let x1 = plant.advance(&mut integrator, 0.0, &x0, &Vector3::zeros(), 1e-3)?;
+    /// assert_eq!(integrator.steps, 10);
+    /// assert!(x1.iter().all(|v| v.is_finite()) && x1 != x0);
+    /// # Ok::<(), spw::Error>(())
+    /// ```
+    pub fn advance(
+        &self,
+        integrator: &mut Integrator,
+        t: f64,
+        x: &State,
+        tau: &Vector3<f64>,
+        dt: f64,
+    ) -> Result<State> {
+        if !t.is_finite() {
+            return Err(Error::invalid("t", t, "the time must be finite"));
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::invalid(
+                "dt",
+                dt,
+                "the time to hold the torque must be positive and finite",
+            ));
+        }
+        ensure_finite("state", x.as_slice())?;
+        ensure_finite("tau", tau.as_slice())?;
+        check_steps_per_period(integrator.config(), dt, "dt")?;
+        let mut x1 = *x;
+        self.integrate(integrator, t, t + dt, &mut x1, |_, _| Ok(*tau))?;
+        if x1.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "the plant state became non-finite between t = {t} s and {} s",
+                t + dt
+            )));
+        }
+        Ok(x1)
+    }
+
+    /// Integrates `x` from `t0` to `t1` under the torque `torque(t, x)`
+    /// (constant for a zero-order hold, the control law itself for a
+    /// continuous one). Inputs are not checked: the callers do.
+    #[inline]
+    pub(crate) fn integrate<F>(
+        &self,
+        integrator: &mut Integrator,
+        t0: f64,
+        t1: f64,
+        x: &mut State,
+        mut torque: F,
+    ) -> Result<()>
+    where
+        F: FnMut(f64, &State) -> Result<Vector3<f64>>,
+    {
+        let mut f = |s: f64, state: &State| {
+            let tau = torque(s, state)?;
+            self.derivative(s, state, &tau)
+        };
+        integrator.advance(&mut f, t0, t1, x)
+    }
+}
+
+/// Refuses a hold of `dt` seconds that would take the integrator more than
+/// [`MAX_STEPS_PER_ADVANCE`] steps (for Dormand-Prince, at its `max_step`),
+/// naming `what` holds `dt`. Computed in floating point, so a step of
+/// 1e-300 gives a huge number, not a saturated count.
+pub(crate) fn check_steps_per_period(config: &IntegratorConfig, dt: f64, what: &str) -> Result<()> {
+    let (key, step) = match *config {
+        IntegratorConfig::Rk4 { step } => ("sim.integrator.step", step),
+        IntegratorConfig::DormandPrince { max_step, .. } => ("sim.integrator.max_step", max_step),
+    };
+    let n = (dt / step).ceil();
+    if n.is_finite() && n <= MAX_STEPS_PER_ADVANCE {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        key,
+        format!("{step:e} s"),
+        format!(
+            "{what} / {key} = {dt:e} s / {step:e} s = {n:e} integrator steps per control period; at most \
+             {MAX_STEPS_PER_ADVANCE:e}: use a step of at least {:e} s",
+            dt / MAX_STEPS_PER_ADVANCE
+        ),
+    ))
 }

@@ -76,8 +76,8 @@ fn pid_proportional_term() {
         .step(&error_input(v(0.1, -0.2, 0.3), v(5.0, 5.0, 5.0)), 1e-3)
         .unwrap();
     assert_vec_eq(&out.tau, &v(0.2, -0.6, 1.2), 1e-15, "K_p e");
-    assert_eq!(out.kp, v(2.0, 3.0, 4.0));
-    assert_eq!(out.kd, Vector3::zeros());
+    assert_eq!(out.gains.unwrap().kp, v(2.0, 3.0, 4.0));
+    assert_eq!(out.gains.unwrap().kd, Vector3::zeros());
 }
 
 #[test]
@@ -342,7 +342,7 @@ fn computed_torque_with_the_full_model_linearises_exactly() {
     let mut ct = ComputedTorque::new(full.clone(), kp, kd).unwrap();
     for inp in tracking_inputs() {
         let out = ct.step(&inp, 1e-3).unwrap();
-        assert_eq!((out.kp, out.kd), (kp, kd));
+        assert_eq!((out.gains.unwrap().kp, out.gains.unwrap().kd), (kp, kd));
         let qdd = full.forward_dynamics(&inp.q, &inp.qd, &out.tau).unwrap();
         // eq. 26-27: qdd = u = qdd_d + K_D de + K_P e.
         let u = inp.reference.qdd
@@ -687,15 +687,15 @@ fn fuzzy_gains_at_zero_error_are_the_default_systems_value() {
     let out = fz.step(&input(q, q, qd, qd), 1e-3).unwrap();
     for i in 0..3 {
         assert!(
-            close(out.kp[i], 400.0 + 200.0 * dkp, 1e-12),
+            close(out.gains.unwrap().kp[i], 400.0 + 200.0 * dkp, 1e-12),
             "K_P {} vs {}",
-            out.kp[i],
+            out.gains.unwrap().kp[i],
             400.0 + 200.0 * dkp
         );
         assert!(
-            close(out.kd[i], 40.0 + 5.0 * dkd, 1e-12),
+            close(out.gains.unwrap().kd[i], 40.0 + 5.0 * dkd, 1e-12),
             "K_D {} vs {}",
-            out.kd[i],
+            out.gains.unwrap().kd[i],
             40.0 + 5.0 * dkd
         );
     }
@@ -809,7 +809,7 @@ fn fuzzy_ct_is_computed_torque_with_the_tuned_gains() {
         let (kp, kd) = fz
             .tuned_gains(&inp.position_error(), &inp.velocity_error())
             .unwrap();
-        assert_eq!((out.kp, out.kd), (kp, kd));
+        assert_eq!((out.gains.unwrap().kp, out.gains.unwrap().kd), (kp, kd));
         let mut ct = ComputedTorque::new(lumped_arc(), kp, kd).unwrap();
         assert_eq!(out.tau, ct.step(&inp, 1e-3).unwrap().tau);
     }
@@ -836,8 +836,8 @@ fn fuzzy_ct_with_the_full_model_linearises_with_the_tuned_gains() {
         let out = fz.step(&inp, 1e-3).unwrap();
         let qdd = full.forward_dynamics(&inp.q, &inp.qd, &out.tau).unwrap();
         let u = inp.reference.qdd
-            + out.kd.component_mul(&inp.velocity_error())
-            + out.kp.component_mul(&inp.position_error());
+            + out.gains.unwrap().kd.component_mul(&inp.velocity_error())
+            + out.gains.unwrap().kp.component_mul(&inp.position_error());
         let rel = (qdd - u).norm() / u.norm();
         assert!(rel <= 1e-10, "t = {}: relative {rel:e}", inp.t);
     }
@@ -961,10 +961,11 @@ fn config_fuzzy_defaults_and_fis_files() {
         .step(&inp, 1e-3)
         .unwrap();
     assert!(
-        (e.kp - b.kp).amax() > 0.0 && (e.kp - b.kp).amax() < 5.0,
+        (e.gains.unwrap().kp - b.gains.unwrap().kp).amax() > 0.0
+            && (e.gains.unwrap().kp - b.gains.unwrap().kp).amax() < 5.0,
         "{:?} vs {:?}",
-        e.kp,
-        b.kp
+        e.gains.unwrap().kp,
+        b.gains.unwrap().kp
     );
 
     // A system with one output, a missing file, a bad sample count.
