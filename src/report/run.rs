@@ -41,22 +41,27 @@ pub fn timeseries_csv(result: &SimResult) -> String {
     out.push_str(&timeseries_header());
     out.push('\n');
     let mut buf = ryu::Buffer::new();
-    let mut row = [0.0; 34];
+    let buf = &mut buf;
+    let num = |out: &mut String, buf: &mut ryu::Buffer, x: f64| {
+        out.push(',');
+        push_decimal(out, buf, x);
+    };
     for r in &result.rows {
+        push_decimal(&mut out, buf, r.t);
         for i in 0..3 {
-            row[7 * i..7 * i + 7].copy_from_slice(&[
-                r.q_ref[i],
-                r.q[i],
-                r.qd_ref[i],
-                r.qd[i],
-                r.tau[i],
-                r.kp[i],
-                r.kd[i],
-            ]);
-            row[28 + 2 * i] = r.q_measured[i];
-            row[29 + 2 * i] = r.qd_measured[i];
+            for v in [r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]] {
+                num(&mut out, buf, v);
+            }
+            // A controller without PD gains leaves their columns empty.
+            match &r.gains {
+                Some(g) => {
+                    num(&mut out, buf, g.kp[i]);
+                    num(&mut out, buf, g.kd[i]);
+                }
+                None => out.push_str(",,"),
+            }
         }
-        row[21..28].copy_from_slice(&[
+        for v in [
             r.p_ref.x,
             r.p_ref.y,
             r.p_ref.z,
@@ -64,11 +69,12 @@ pub fn timeseries_csv(result: &SimResult) -> String {
             r.p.y,
             r.p.z,
             r.task_error,
-        ]);
-        push_decimal(&mut out, &mut buf, r.t);
-        for v in row {
-            out.push(',');
-            push_decimal(&mut out, &mut buf, v);
+        ] {
+            num(&mut out, buf, v);
+        }
+        for i in 0..3 {
+            num(&mut out, buf, r.q_measured[i]);
+            num(&mut out, buf, r.qd_measured[i]);
         }
         out.push_str(if r.saturated { ",1\n" } else { ",0\n" });
     }

@@ -223,9 +223,15 @@ fn timeseries_csv_is_byte_for_byte_the_display_formatting() {
         for i in 0..3 {
             let _ = write!(
                 old,
-                ",{},{},{},{},{},{},{}",
-                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i], r.kp[i], r.kd[i]
+                ",{},{},{},{},{}",
+                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]
             );
+            match &r.gains {
+                Some(g) => {
+                    let _ = write!(old, ",{},{}", g.kp[i], g.kd[i]);
+                }
+                None => old.push_str(",,"),
+            }
         }
         let _ = write!(
             old,
