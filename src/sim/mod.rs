@@ -18,13 +18,24 @@ pub use integrator::{Integrator, IntegratorConfig, State};
 pub use metrics::Metrics;
 pub use plant::{Disturbance, Friction, MAX_STEPS_PER_ADVANCE, Plant, split_state, state_from};
 pub use sensors::{SensorConfig, Sensors, VelocitySource};
-pub use simulation::{MAX_CONTROL_STEPS, Simulation, Step, simulate};
+pub use simulation::{MAX_CONTROL_STEPS, Simulation, Step, control_periods, simulate};
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::control::PdGains;
 use crate::error::{Error, Result};
+
+/// A number for a message: plain when it reads well (`0.001`, `5`, `1000`),
+/// in scientific notation when plain would print a long row of digits
+/// (`1e12`, `1e-300`).
+pub(crate) fn fmt_number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e4).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
 
 /// Settings of a run (the `[sim]` table of a scenario).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,8 +116,15 @@ impl SimSettings {
                 "must be a positive number of hertz",
             ));
         }
+        if let Some(d) = self.duration {
+            control_periods(d, r)?;
+        }
         self.integrator.validate()?;
-        plant::check_steps_per_period(&self.integrator, 1.0 / r, "1 / sim.control_rate")?;
+        plant::check_steps_per_period(
+            &self.integrator,
+            1.0 / r,
+            "one control period, 1 / sim.control_rate",
+        )?;
         for v in self.torque_limit {
             if v.is_nan() || v <= 0.0 {
                 return Err(Error::invalid(

@@ -5,6 +5,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::fmt_number;
 use super::integrator::{Integrator, IntegratorConfig, State};
 use crate::dynamics::{Dynamics, FullModel};
 use crate::error::{Error, Result, ensure_finite};
@@ -254,7 +255,7 @@ impl<D: Dynamics> Plant<D> {
         }
         ensure_finite("state", x.as_slice())?;
         ensure_finite("tau", tau.as_slice())?;
-        check_steps_per_period(integrator.config(), dt, "dt")?;
+        check_steps_per_period(integrator.config(), dt, "the hold dt")?;
         let mut x1 = *x;
         self.integrate(integrator, t, t + dt, &mut x1, |_, _| Ok(*tau))?;
         if x1.iter().any(|v| !v.is_finite()) {
@@ -290,9 +291,9 @@ impl<D: Dynamics> Plant<D> {
 }
 
 /// Refuses a hold of `dt` seconds that would take the integrator more than
-/// [`MAX_STEPS_PER_ADVANCE`] steps (for Dormand-Prince, at its `max_step`),
-/// naming `what` holds `dt`. Computed in floating point, so a step of
-/// 1e-300 gives a huge number, not a saturated count.
+/// [`MAX_STEPS_PER_ADVANCE`] steps (for Dormand-Prince, at its `max_step`);
+/// `what` names `dt` for the message. Computed in floating point, so a step
+/// of 1e-300 gives a huge number, not a saturated count.
 pub(crate) fn check_steps_per_period(config: &IntegratorConfig, dt: f64, what: &str) -> Result<()> {
     let (key, step) = match *config {
         IntegratorConfig::Rk4 { step } => ("sim.integrator.step", step),
@@ -304,11 +305,13 @@ pub(crate) fn check_steps_per_period(config: &IntegratorConfig, dt: f64, what: &
     }
     Err(Error::invalid(
         key,
-        format!("{step:e} s"),
+        format!("{} s", fmt_number(step)),
         format!(
-            "{what} / {key} = {dt:e} s / {step:e} s = {n:e} integrator steps per control period; at most \
-             {MAX_STEPS_PER_ADVANCE:e}: use a step of at least {:e} s",
-            dt / MAX_STEPS_PER_ADVANCE
+            "gives {} integrator steps in {what} = {} s; at most {}: use a step of at least {} s",
+            fmt_number(n),
+            fmt_number(dt),
+            fmt_number(MAX_STEPS_PER_ADVANCE),
+            fmt_number(dt / MAX_STEPS_PER_ADVANCE)
         ),
     ))
 }

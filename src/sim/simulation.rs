@@ -9,18 +9,12 @@ use nalgebra::Vector3;
 use super::integrator::{Integrator, State};
 use super::plant::{Plant, split_state, state_from};
 use super::sensors::Sensors;
-use super::{Failure, Hold, LogRow, Outcome, SimResult, SimSettings};
+use super::{Failure, Hold, LogRow, Outcome, SimResult, SimSettings, fmt_number};
 use crate::control::{ControlInput, Controller, PdGains};
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::kinematics::forward_kinematics;
 use crate::trajectory::JointTrajectory;
-
-/// Most control steps a run may have: `duration x control_rate` above this is
-/// refused before anything is allocated. The log holds one [`LogRow`] (under
-/// 300 bytes) per step and `timeseries.csv` about 600 bytes, so a run at the
-/// bound needs about 0.3 GB for its log and 0.6 GB for its CSV.
-pub const MAX_CONTROL_STEPS: f64 = 1e6;
 
 /// What one [`Simulation::step`] gives.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,41 +99,23 @@ where
     pub fn new(plant: P, mut controller: C, reference: R, settings: &SimSettings) -> Result<Self> {
         settings.validate()?;
         let reference_duration = reference.duration();
-        let duration = match settings.duration {
-            Some(d) => {
-                // The reference is defined (and checked before the run) up to
-                // its end only: past it, a path would be extrapolated.
-                if d > reference_duration {
-                    return Err(Error::invalid(
-                        "sim.duration",
-                        format!("{d} s"),
-                        format!(
-                            "is longer than the reference, which ends at {reference_duration} s; \
-                             lengthen the trajectory (`trajectory.duration`) or shorten or remove \
-                             `sim.duration` (a run lasts as long as its trajectory by default)"
-                        ),
-                    ));
-                }
-                d
-            }
-            None => reference_duration,
-        };
-        let period = 1.0 / settings.control_rate;
-        let control_steps = (duration / period).round();
-        if !(control_steps <= MAX_CONTROL_STEPS) {
+        let duration = settings.duration.unwrap_or(reference_duration);
+        // Sizes first: nothing below allocates more than this allows.
+        let periods = control_periods(duration, settings.control_rate)?;
+        // The reference is defined (and checked before the run) up to its
+        // end only: past it, a path would be extrapolated.
+        if duration > reference_duration {
             return Err(Error::invalid(
-                "sim.duration x sim.control_rate",
+                "sim.duration",
+                format!("{} s", fmt_number(duration)),
                 format!(
-                    "{duration} s x {} Hz = {control_steps:e} control steps",
-                    settings.control_rate
-                ),
-                format!(
-                    "at most {MAX_CONTROL_STEPS:e}: the log keeps one row per step; \
-                     shorten the run or lower the control rate"
+                    "is longer than the reference, which ends at {} s; lengthen the trajectory \
+                     (`trajectory.duration`) or shorten `sim.duration` (without it a run lasts \
+                     as long as its trajectory)",
+                    fmt_number(reference_duration)
                 ),
             ));
         }
-        let periods = control_steps as usize;
         if periods == 0 {
             return Err(Error::invalid(
                 "sim.duration",
@@ -147,6 +123,7 @@ where
                 "is shorter than one control period",
             ));
         }
+        let period = 1.0 / settings.control_rate;
         if settings.hold == Hold::Continuous {
             if !controller.is_stateless() {
                 return Err(Error::invalid(
@@ -454,6 +431,36 @@ where
             saturated_steps: self.saturated_steps,
         }
     }
+}
+
+/// Most control steps a run may have: `duration x control_rate` above this is
+/// refused before anything is allocated. The log holds one [`LogRow`] (under
+/// 300 bytes) per step and `timeseries.csv` about 600 bytes, so a run at the
+/// bound needs about 0.3 GB for its log and 0.6 GB for its CSV.
+pub const MAX_CONTROL_STEPS: f64 = 1e6;
+
+/// The control periods of a run of `duration` seconds at `control_rate` Hz
+/// (the run logs one more row than this), refused above
+/// [`MAX_CONTROL_STEPS`] with the keys and the product.
+pub fn control_periods(duration: f64, control_rate: f64) -> Result<usize> {
+    // The same rounding as the sampling instants `t_k = k / control_rate`.
+    let n = (duration / (1.0 / control_rate)).round();
+    if n <= MAX_CONTROL_STEPS {
+        return Ok(n as usize);
+    }
+    Err(Error::invalid(
+        "sim.duration x sim.control_rate",
+        format!(
+            "{} s x {} Hz = {} control steps",
+            fmt_number(duration),
+            fmt_number(control_rate),
+            fmt_number(n)
+        ),
+        format!(
+            "at most {}: the log keeps one row per step; shorten the run or lower the control rate",
+            fmt_number(MAX_CONTROL_STEPS)
+        ),
+    ))
 }
 
 fn classify(e: &Error) -> Failure {

@@ -318,8 +318,8 @@ fn plant_advance_refuses_bad_input_and_never_returns_nan() {
     let e = plant.advance(&mut integ, 0.0, &x0, &tau, 10.0).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "invalid value for `sim.integrator.step`: 1e-4 s (dt / sim.integrator.step = 1e1 s / 1e-4 s = \
-         1e5 integrator steps per control period; at most 1e4: use a step of at least 1e-3 s)"
+        "invalid value for `sim.integrator.step`: 1e-4 s (gives 1e5 integrator steps in the hold \
+         dt = 10 s; at most 1e4: use a step of at least 0.001 s)"
     );
     // A state the kinematics refuses (all three knees straight, a serial
     // singularity) is a kinematic error, not a NaN.

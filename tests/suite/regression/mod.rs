@@ -3,3 +3,4 @@
 //! area of `src/`; a new regression test goes into the file of its area.
 
 mod scenario;
+mod sim;
