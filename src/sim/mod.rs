@@ -7,6 +7,45 @@
 //! [`Simulation::step`] runs one control period of the closed loop (the
 //! caller owns the loop, as with MuJoCo's `mj_step`); [`simulate`] runs the
 //! loop to its end and keeps the log.
+//!
+//! The README's library example, which these doc tests keep compiling:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use spw::dynamics::{Dynamics, FullModel};
+//! use spw::kinematics::{KNEE_OUT, inverse_kinematics};
+//! use spw::scenario::Scenario;
+//! use spw::sim::{Integrator, Outcome, Simulation, Step, state_from};
+//! use spw::Mechanism;
+//!
+//! // Kinematics and dynamics are plain functions of an immutable mechanism.
+//! let mech = Mechanism::default();
+//! let q = inverse_kinematics(&mech, &Vector3::new(0.01, 0.02, 0.09), KNEE_OUT)?;
+//! let model = FullModel::new(mech);
+//! let qdd = model.forward_dynamics(&q, &Vector3::zeros(), &Vector3::new(0.06, 0.05, 0.05))?;
+//!
+//! // The paper's experiment, one control period at a time (the caller owns the loop).
+//! let mut setup = Scenario::default().setup()?;
+//! let mut sim = Simulation::new(
+//!     &setup.plant,
+//!     setup.controller.as_mut(),
+//!     setup.trajectory.as_ref(),
+//!     &setup.settings,
+//! )?;
+//! let mut worst = 0.0f64;
+//! while let Step::Row(row) = sim.step() {
+//!     worst = worst.max(row.task_error); // sense, command, hold, integrate
+//! }
+//! println!("{:?} after {} rows, largest task error {worst:.2e} m", sim.outcome(), sim.rows_logged());
+//!
+//! // Or step the plant alone with torques of your own: hold tau for 1 ms.
+//! let mut integrator = Integrator::new(setup.settings.integrator)?;
+//! let x = state_from(&q, &Vector3::zeros());
+//! let x = setup.plant.advance(&mut integrator, 0.0, &x, &Vector3::new(0.06, 0.05, 0.05), 1e-3)?;
+//! # assert_eq!(sim.outcome(), Some(&Outcome::Completed));
+//! # assert!(qdd.iter().chain(x.iter()).all(|v| v.is_finite()) && worst < 3e-3);
+//! # Ok::<(), spw::Error>(())
+//! ```
 
 pub mod integrator;
 pub mod metrics;

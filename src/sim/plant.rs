@@ -219,17 +219,15 @@ impl<D: Dynamics> Plant<D> {
     /// use nalgebra::Vector3;
     /// use spw::Mechanism;
     /// use spw::dynamics::FullModel;
+    /// use spw::kinematics::{KNEE_OUT, inverse_kinematics};
     /// use spw::sim::{Disturbance, Friction, Integrator, IntegratorConfig, Plant, state_from};
     ///
-    /// let plant = Plant::new(
-    ///     FullModel::new(Mechanism::default()),
-    ///     Friction::default(),
-    ///     Disturbance::default(),
-    /// )?;
+    /// let mech = Mechanism::default();
+    /// let q = inverse_kinematics(&mech, &Vector3::new(0.0, 0.0, 0.09), KNEE_OUT)?;
+    /// let plant = Plant::new(FullModel::new(mech), Friction::default(), Disturbance::default())?;
     /// let mut integrator = Integrator::new(IntegratorConfig::Rk4 { step: 1e-4 })?;
-    /// // At rest at the home pose (the knee-out mode of q = 0), with no torque:
-    /// // gravity starts to move the wrist.
-    /// let x0 = state_from(&Vector3::zeros(), &Vector3::zeros());
+    /// // At rest, with no torque: gravity starts to move the wrist.
+    /// let x0 = state_from(&q, &Vector3::zeros());
     /// let x1 = plant.advance(&mut integrator, 0.0, &x0, &Vector3::zeros(), 1e-3)?;
     /// assert_eq!(integrator.steps, 10);
     /// assert!(x1.iter().all(|v| v.is_finite()) && x1 != x0);

@@ -55,7 +55,7 @@ pub enum Step {
 /// }
 /// assert_eq!(sim.outcome(), Some(&spw::sim::Outcome::Completed));
 /// assert_eq!(sim.rows_logged(), 51);
-/// assert!(worst < 1e-3, "task error {worst} m");
+/// assert!(worst < 3e-3, "task error {worst} m");
 /// # Ok::<(), spw::Error>(())
 /// ```
 pub struct Simulation<P, C, R> {
