@@ -18,6 +18,8 @@ use crate::trajectory::JointTrajectory;
 
 /// What one [`Simulation::step`] gives.
 #[derive(Clone, Debug, PartialEq)]
+// The row is returned by value: boxing it would allocate on every step.
+#[allow(clippy::large_enum_variant)]
 pub enum Step {
     /// The row logged at the sampling instant the step started from; the
     /// plant has been integrated to the next instant (unless this was the

@@ -55,9 +55,9 @@ fn huge_control_rate_in_a_sweep_killed_the_whole_study() {
         "[[grid]]\npath = \"sim.control_rate\"\nvalues = [1000, 1e12]\n",
     )
     .unwrap();
-    let e = spw::study::Study::from_file(&file)
-        .err()
-        .expect("the study is refused");
+    let Err(e) = spw::study::Study::from_file(&file) else {
+        panic!("the study is accepted");
+    };
     std::fs::remove_dir_all(&dir).unwrap();
     assert_eq!(
         format!("{e:#}"),
