@@ -436,7 +436,9 @@ values = [2.0, 0.02]
         assert_eq!(c.failures.diverged, 1, "{c:?}");
         assert_eq!(c.completed, 0);
         assert!(
-            c.reasons[0].message.contains("passed sim.max_joint_rate = 0.05 rad/s"),
+            c.reasons[0]
+                .message
+                .contains("passed sim.max_joint_rate = 0.05 rad/s"),
             "{:?}",
             c.reasons
         );
