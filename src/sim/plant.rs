@@ -5,6 +5,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::fmt_number;
 use super::integrator::{Integrator, IntegratorConfig, State};
 use crate::dynamics::{Dynamics, FullModel};
 use crate::error::{Error, Result, ensure_finite};
@@ -216,17 +217,15 @@ impl<D: Dynamics> Plant<D> {
     /// use nalgebra::Vector3;
     /// use spw::Mechanism;
     /// use spw::dynamics::FullModel;
+    /// use spw::kinematics::{KNEE_OUT, inverse_kinematics};
     /// use spw::sim::{Disturbance, Friction, Integrator, IntegratorConfig, Plant, state_from};
     ///
-    /// let plant = Plant::new(
-    ///     FullModel::new(Mechanism::default()),
-    ///     Friction::default(),
-    ///     Disturbance::default(),
-    /// )?;
+    /// let mech = Mechanism::default();
+    /// let q = inverse_kinematics(&mech, &Vector3::new(0.0, 0.0, 0.09), KNEE_OUT)?;
+    /// let plant = Plant::new(FullModel::new(mech), Friction::default(), Disturbance::default())?;
     /// let mut integrator = Integrator::new(IntegratorConfig::Rk4 { step: 1e-4 })?;
-    /// // At rest at the home pose (the knee-out mode of q = 0), with no torque:
-    /// // gravity starts to move the wrist.
-    /// let x0 = state_from(&Vector3::zeros(), &Vector3::zeros());
+    /// // At rest, with no torque: gravity starts to move the wrist.
+    /// let x0 = state_from(&q, &Vector3::zeros());
     /// let x1 = plant.advance(&mut integrator, 0.0, &x0, &Vector3::zeros(), 1e-3)?;
     /// assert_eq!(integrator.steps, 10);
     /// assert!(x1.iter().all(|v| v.is_finite()) && x1 != x0);
@@ -252,7 +251,7 @@ impl<D: Dynamics> Plant<D> {
         }
         ensure_finite("state", x.as_slice())?;
         ensure_finite("tau", tau.as_slice())?;
-        check_steps_per_period(integrator.config(), dt, "dt")?;
+        check_steps_per_period(integrator.config(), dt, "the hold dt")?;
         let mut x1 = *x;
         self.integrate(integrator, t, t + dt, &mut x1, |_, _| Ok(*tau))?;
         if x1.iter().any(|v| !v.is_finite()) {
@@ -288,9 +287,9 @@ impl<D: Dynamics> Plant<D> {
 }
 
 /// Refuses a hold of `dt` seconds that would take the integrator more than
-/// [`MAX_STEPS_PER_ADVANCE`] steps (for Dormand-Prince, at its `max_step`),
-/// naming `what` holds `dt`. Computed in floating point, so a step of
-/// 1e-300 gives a huge number, not a saturated count.
+/// [`MAX_STEPS_PER_ADVANCE`] steps (for Dormand-Prince, at its `max_step`);
+/// `what` names `dt` for the message. Computed in floating point, so a step
+/// of 1e-300 gives a huge number, not a saturated count.
 pub(crate) fn check_steps_per_period(config: &IntegratorConfig, dt: f64, what: &str) -> Result<()> {
     let (key, step) = match *config {
         IntegratorConfig::Rk4 { step } => ("sim.integrator.step", step),
@@ -302,11 +301,13 @@ pub(crate) fn check_steps_per_period(config: &IntegratorConfig, dt: f64, what: &
     }
     Err(Error::invalid(
         key,
-        format!("{step:e} s"),
+        format!("{} s", fmt_number(step)),
         format!(
-            "{what} / {key} = {dt:e} s / {step:e} s = {n:e} integrator steps per control period; at most \
-             {MAX_STEPS_PER_ADVANCE:e}: use a step of at least {:e} s",
-            dt / MAX_STEPS_PER_ADVANCE
+            "gives {} integrator steps in {what} = {} s; at most {}: use a step of at least {} s",
+            fmt_number(n),
+            fmt_number(dt),
+            fmt_number(MAX_STEPS_PER_ADVANCE),
+            fmt_number(dt / MAX_STEPS_PER_ADVANCE)
         ),
     ))
 }
