@@ -125,11 +125,17 @@ fn diverging_loop_reported_overflowing_velocity_products_past_max_joint_rate() {
         panic!("the loop did not diverge");
     };
     assert_eq!(*failure, Failure::Diverged);
+    // The saturated loop is chaotic: where within its last period it passes
+    // the bound (and how fast it then turns) moves with the last bit of the
+    // plant's arithmetic, so the message is checked by its parts.
+    let (head, tail) = message.split_once(" rad/s passed ").expect(message);
+    assert!(head.starts_with("diverged at t = 0.72"), "{message}");
+    assert!(head.contains(" s: a joint rate of "), "{message}");
     assert_eq!(
-        message,
-        "diverged at t = 0.7214 s: a joint rate of 3.0863e3 rad/s passed sim.max_joint_rate = 1000 \
-         rad/s; the torque saturated on 722 of 722 control steps: the gain is too high for the \
-         control rate (lower the controller's gains or raise sim.control_rate)"
+        tail,
+        "sim.max_joint_rate = 1000 rad/s; the torque saturated on 722 of 722 control steps: the \
+         gain is too high for the control rate (lower the controller's gains or raise \
+         sim.control_rate)"
     );
     // Stopped within the integrator step that passed the bound, inside the last period.
     let last = out.result.rows.last().unwrap().t;
