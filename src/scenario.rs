@@ -159,7 +159,7 @@ fn section<T: for<'de> Deserialize<'de>>(table: &Table, key: &str, label: &str) 
         .unwrap_or(Value::Table(Table::new()));
     value
         .try_into()
-        .map_err(|e: toml::de::Error| Error::Input(format!("[{label}]: {}", e.message())))
+        .map_err(|e: toml::de::Error| Error::InvalidInput(format!("[{label}]: {}", e.message())))
 }
 
 /// Splits `extra` keys out of a table, deserialising the rest as mechanism keys.
@@ -181,22 +181,22 @@ fn mechanism_overrides(
     }
     let overrides: MechanismConfig = Value::Table(rest)
         .try_into()
-        .map_err(|e: toml::de::Error| Error::Input(format!("[{name}]: {}", e.message())))?;
+        .map_err(|e: toml::de::Error| Error::InvalidInput(format!("[{name}]: {}", e.message())))?;
     Ok((overrides, taken))
 }
 
 impl Scenario {
     /// Reads a scenario file; relative paths in it are resolved against its folder.
     pub fn from_file(path: &Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Input(format!("cannot read scenario {}: {e}", path.display())))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| Error::io("reading scenario", path, e))?;
         let base = path
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         Scenario::parse(&text, base, stem.as_deref())
-            .map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+            .map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))
     }
 
     /// Parses a scenario from TOML text, on top of the default experiment
@@ -207,10 +207,10 @@ impl Scenario {
 
     fn parse(text: &str, base_dir: &Path, fallback_name: Option<&str>) -> Result<Scenario> {
         let user: Table = toml::from_str(text)
-            .map_err(|e| Error::Input(format!("not a valid TOML scenario: {e}")))?;
+            .map_err(|e| Error::InvalidInput(format!("not a valid TOML scenario: {e}")))?;
         for key in user.keys() {
             if key != "name" && !SECTIONS.contains(&key.as_str()) {
-                return Err(Error::Input(format!(
+                return Err(Error::InvalidInput(format!(
                     "unknown section or key `{key}` (known: name, description, [mechanism], [plant], [estimate], \
                      [trajectory], [controller], [sim], [output])"
                 )));
@@ -261,7 +261,7 @@ impl Scenario {
             })?,
         };
         if estimate_overrides.has_payload_keys() {
-            return Err(Error::Input(
+            return Err(Error::InvalidInput(
                 "[estimate]: the estimate has no payload (payload_mass, payload_offset, payload_inertia belong in [plant])"
                     .into(),
             ));
@@ -294,11 +294,11 @@ impl Scenario {
         self.plant.friction.validate()?;
         self.plant.disturbance.validate()?;
         self.nominal_mechanism()
-            .map_err(|e| Error::Input(format!("[mechanism]: {e}")))?;
+            .map_err(|e| Error::InvalidInput(format!("[mechanism]: {e}")))?;
         self.plant_mechanism()
-            .map_err(|e| Error::Input(format!("[plant]: {e}")))?;
+            .map_err(|e| Error::InvalidInput(format!("[plant]: {e}")))?;
         self.estimate_mechanism()
-            .map_err(|e| Error::Input(format!("[estimate]: {e}")))?;
+            .map_err(|e| Error::InvalidInput(format!("[estimate]: {e}")))?;
         Ok(())
     }
 
@@ -356,7 +356,7 @@ impl Scenario {
             self.sim.max_reference_cond,
         )
         .map_err(|e| {
-            Error::Input(format!(
+            Error::InvalidInput(format!(
                 "[trajectory]: the reference fails its pre-run check {e}"
             ))
         })?;
@@ -440,19 +440,20 @@ impl Scenario {
         }
         t.insert("sim".into(), to_value("sim", &sim)?);
         t.insert("output".into(), to_value("output", &self.output)?);
-        toml::to_string(&t).map_err(|e| Error::Input(format!("cannot write the scenario: {e}")))
+        toml::to_string(&t)
+            .map_err(|e| Error::InvalidInput(format!("cannot write the scenario: {e}")))
     }
 
     /// The fully resolved scenario as a TOML table (what [`Self::to_toml_string`] writes).
     pub fn resolved_table(&self) -> Result<Table> {
         toml::from_str(&self.to_toml_string()?)
-            .map_err(|e| Error::Input(format!("cannot re-read the scenario: {e}")))
+            .map_err(|e| Error::InvalidInput(format!("cannot re-read the scenario: {e}")))
     }
 
     /// A scenario from a complete or partial table, on top of the default experiment.
     pub fn from_table(table: &Table, base_dir: &Path) -> Result<Scenario> {
         let text = toml::to_string(table)
-            .map_err(|e| Error::Input(format!("cannot write the scenario: {e}")))?;
+            .map_err(|e| Error::InvalidInput(format!("cannot write the scenario: {e}")))?;
         Scenario::from_toml_str(&text, base_dir)
     }
 
@@ -489,7 +490,7 @@ pub fn get_path<'a>(table: &'a Table, path: &str) -> Option<&'a Value> {
 pub fn set_path(table: &mut Table, path: &str, value: Value) -> Result<()> {
     let parts: Vec<&str> = path.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(Error::Input(format!(
+        return Err(Error::InvalidInput(format!(
             "`{path}` is not a valid dotted key path"
         )));
     }
@@ -501,7 +502,7 @@ pub fn set_path(table: &mut Table, path: &str, value: Value) -> Result<()> {
             .or_insert_with(|| Value::Table(Table::new()));
         t = entry
             .as_table_mut()
-            .ok_or_else(|| Error::Input(format!("`{path}`: `{part}` is not a table")))?;
+            .ok_or_else(|| Error::InvalidInput(format!("`{path}`: `{part}` is not a table")))?;
     }
     t.insert(last.to_string(), value);
     Ok(())
@@ -517,5 +518,5 @@ fn valid_name(s: &str) -> bool {
 
 /// One piece of a scenario as a TOML value.
 fn to_value<T: Serialize>(what: &str, v: &T) -> Result<Value> {
-    Value::try_from(v).map_err(|e| Error::Input(format!("cannot write [{what}]: {e}")))
+    Value::try_from(v).map_err(|e| Error::InvalidInput(format!("cannot write [{what}]: {e}")))
 }

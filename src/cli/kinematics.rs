@@ -7,11 +7,12 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 use serde_json::json;
-use spw::kinematics::workspace::{WorkspaceGrid, sample_point, sample_workspace};
+use spw::kinematics::workspace::{WorkspaceGrid, sample_workspace};
 use spw::kinematics::{
     KNEE_OUT, KneeMode, forward_kinematics, inverse_kinematics, singularity_measures,
 };
 use spw::report::output::atomic_write;
+use spw::report::workspace::WorkspaceSummary;
 use spw::trajectory::{PaperTrajectory, TaskTrajectory, task_to_joint};
 use spw::{Mechanism, MechanismConfig};
 
@@ -222,113 +223,21 @@ pub struct WorkspaceArgs {
 }
 
 pub fn workspace(a: WorkspaceArgs) -> Result<()> {
-    anyhow::ensure!(
-        a.cond_limit.is_finite() && a.cond_limit > 1.0,
-        "--cond-limit must be a finite number above 1, got {}",
-        a.cond_limit
-    );
     let mech = load_mechanism(a.mechanism.as_deref())?;
     let n = a.points as usize;
     let grid = WorkspaceGrid::enclosing(&mech, [n, n, n]);
-    let samples = sample_workspace(&mech, &grid);
+    let mut summary = WorkspaceSummary::new(&mech, grid.clone(), a.cond_limit)?;
     let mut csv = String::from("x,y,z,reachable,cond_j,det_a\n");
-    for s in &samples {
+    for s in sample_workspace(&mech, &grid) {
         writeln!(
             csv,
             "{},{},{},{},{},{}",
             s.point.x, s.point.y, s.point.z, s.reachable as u8, s.cond_j, s.det_a
         )?;
+        summary.add(&s);
     }
     atomic_write(&a.out, csv.as_bytes())?;
-    let h = grid.spacing();
-    let cell = h.x * h.y * h.z;
-    let reachable: Vec<_> = samples.iter().filter(|s| s.reachable).collect();
-    let well: Vec<_> = reachable
-        .iter()
-        .filter(|s| s.cond_j <= a.cond_limit)
-        .collect();
-    let (cmin, cmax) = reachable
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
-            (lo.min(s.cond_j), hi.max(s.cond_j))
-        });
-    // The paper's trajectory against the sampled boundary: the nearest grid
-    // point that is unreachable or worse conditioned than the limit.
-    let bad: Vec<Vector3<f64>> = samples
-        .iter()
-        .filter(|s| !s.reachable || s.cond_j > a.cond_limit)
-        .map(|s| s.point)
-        .collect();
-    let traj = PaperTrajectory::default();
-    let mut nearest = f64::INFINITY;
-    let mut worst_cond = 0.0f64;
-    let mut min_det = f64::INFINITY;
-    let mut min_b = f64::INFINITY;
-    let steps = 500;
-    for k in 0..=steps {
-        let t = traj.duration() * k as f64 / steps as f64;
-        let p = traj.task_point(t).p;
-        let s = sample_point(&mech, &p);
-        anyhow::ensure!(
-            s.reachable,
-            "the paper's trajectory leaves the workspace at t = {t} s"
-        );
-        let q = inverse_kinematics(&mech, &p, KNEE_OUT)?;
-        let m = singularity_measures(&mech, &q)?;
-        worst_cond = worst_cond.max(m.cond_j);
-        min_det = min_det.min(m.det_a_normalized.abs());
-        min_b = min_b.min(m.b_normalized.min());
-        for b in &bad {
-            nearest = nearest.min((b - p).norm());
-        }
-    }
-    let mut out = String::new();
-    writeln!(
-        out,
-        "workspace of the spheroid wrist (knee out), {n}^3 grid over"
-    )?;
-    writeln!(
-        out,
-        "  x, y in [{:.1}, {:.1}] mm, z in [{:.1}, {:.1}] mm, cell {:.3} x {:.3} x {:.3} mm",
-        grid.min.x * 1e3,
-        grid.max.x * 1e3,
-        grid.min.z * 1e3,
-        grid.max.z * 1e3,
-        h.x * 1e3,
-        h.y * 1e3,
-        h.z * 1e3
-    )?;
-    writeln!(
-        out,
-        "reachable points: {} of {} -> volume {:.1} cm^3",
-        reachable.len(),
-        samples.len(),
-        reachable.len() as f64 * cell * 1e6
-    )?;
-    writeln!(
-        out,
-        "  of which cond J <= {}: {} -> volume {:.1} cm^3",
-        a.cond_limit,
-        well.len(),
-        well.len() as f64 * cell * 1e6
-    )?;
-    writeln!(
-        out,
-        "cond J over reachable points: min {cmin:.4}, max {cmax:.4e}"
-    )?;
-    writeln!(out, "paper's trajectory (0 <= t <= 5 s, 501 samples):")?;
-    writeln!(
-        out,
-        "  max cond J {worst_cond:.4}, min |det A| normalized {min_det:.4}, min B_ii/(|p| l) {min_b:.4}"
-    )?;
-    writeln!(
-        out,
-        "  distance to the nearest grid point unreachable or with cond J > {}: {:.2} mm",
-        a.cond_limit,
-        nearest * 1e3
-    )?;
-    writeln!(out, "wrote {}", a.out.display())?;
-    emit(&out)
+    emit(&format!("{}wrote {}\n", summary.text(), a.out.display()))
 }
 
 #[derive(Args)]

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spw::report::output::StagedDir;
-use spw::report::{figures, run};
+use spw::report::run;
 use spw::scenario::{RunOutput, Scenario};
 use spw::sim::Outcome;
 
@@ -49,35 +49,6 @@ pub fn run_with_progress(scenario: &Scenario, label: &str) -> Result<RunOutput> 
     let out = scenario.run(&mut |f| bar.set_position((f * 1000.0) as u64))?;
     bar.finish_and_clear();
     Ok(out)
-}
-
-/// Writes one run's files into a folder that is still being staged.
-pub fn write_run_files(
-    dir: &Path,
-    scenario: &Scenario,
-    out: &RunOutput,
-    figures_on: bool,
-) -> Result<()> {
-    let controller = out.controller.as_str();
-    let write = |name: &str, bytes: &[u8]| {
-        std::fs::write(dir.join(name), bytes)
-            .with_context(|| format!("writing {}", dir.join(name).display()))
-    };
-    write("scenario.toml", scenario.to_toml_string()?.as_bytes())?;
-    write(
-        "timeseries.csv",
-        run::timeseries_csv(&out.result).as_bytes(),
-    )?;
-    let summary = run::summary_json(&scenario.name, controller, &out.result, &out.metrics);
-    write(
-        "summary.json",
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )?;
-    if figures_on && !out.result.rows.is_empty() {
-        let who = format!("{controller} ({})", scenario.name);
-        figures::write_run_figures(dir, &out.result.rows, &who, out.gain_units)?;
-    }
-    Ok(())
 }
 
 fn fmt_opt(v: Option<f64>, scale: f64, unit: &str) -> String {
@@ -131,7 +102,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let figures_on = scenario.output.figures && !a.no_figures;
     let out = run_with_progress(&scenario, &scenario.name).context("running the scenario")?;
     let dir = StagedDir::new(&target)?;
-    write_run_files(&dir.path(""), &scenario, &out, figures_on)?;
+    run::write_run_files(&dir.path(""), &scenario, &out, figures_on)?;
     let written = dir.commit()?;
     print_summary(&scenario, &out, &written);
     if let Outcome::Stopped { message, .. } = &out.result.outcome {

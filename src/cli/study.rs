@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use spw::error::IoContext as _;
 use spw::report::output::StagedDir;
 use spw::report::plot::save_figure;
 use spw::study::summary::{Summary, case_label};
@@ -152,11 +153,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let on_run = |p: &spw::study::PlannedRun,
                   out: &spw::scenario::RunOutput,
                   partial: &Path|
-     -> Result<()> {
+     -> spw::Result<()> {
         if keep_logs {
             let dir = partial.join(format!("run-{}", p.id.run));
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            super::simulate::write_run_files(&dir, &p.scenario, out, figures)?;
+            std::fs::create_dir_all(&dir).io("creating folder", &dir)?;
+            spw::report::run::write_run_files(&dir, &p.scenario, out, figures)?;
         }
         bar.inc(1);
         Ok(())

@@ -181,8 +181,11 @@ impl Default for ComputedTorqueConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FuzzyComputedTorqueConfig {
-    pub kp0: JointValues,
-    pub kd0: JointValues,
+    /// The base gain `K_P0` that the fuzzy system tunes (the same key, `kp`,
+    /// as the other controllers' proportional gain).
+    pub kp: JointValues,
+    /// The base gain `K_D0` (key `kd`).
+    pub kd: JointValues,
     pub k_e: JointValues,
     pub k_ec: JointValues,
     pub g_p: JointValues,
@@ -202,8 +205,8 @@ impl Default for FuzzyComputedTorqueConfig {
     fn default() -> Self {
         let g = FuzzyGains::default();
         FuzzyComputedTorqueConfig {
-            kp0: g.kp0.into(),
-            kd0: g.kd0.into(),
+            kp: g.kp0.into(),
+            kd: g.kd0.into(),
             k_e: g.k_e.into(),
             k_ec: g.k_ec.into(),
             g_p: g.g_p.into(),
@@ -218,8 +221,8 @@ impl Default for FuzzyComputedTorqueConfig {
 impl FuzzyComputedTorqueConfig {
     pub fn gains(&self) -> FuzzyGains {
         FuzzyGains {
-            kp0: self.kp0.to_vector(),
-            kd0: self.kd0.to_vector(),
+            kp0: self.kp.to_vector(),
+            kd0: self.kd.to_vector(),
             k_e: self.k_e.to_vector(),
             k_ec: self.k_ec.to_vector(),
             g_p: self.g_p.to_vector(),
@@ -255,6 +258,28 @@ fn in_table(e: Error) -> Error {
         },
         other => other,
     }
+}
+
+/// Keys that earlier versions used, with the key that replaced them: the
+/// fuzzy controller's base gains were `kp0`, `kd0`; they are `kp`, `kd` as in
+/// every other controller, so that switching `kind` keeps the gains.
+pub const RENAMED_KEYS: [(&str, &str); 2] = [("kp0", "kp"), ("kd0", "kd")];
+
+/// Refuses a `[controller]` table that uses a renamed key, naming the new one
+/// (`prefix` is the table's path, `"controller"` in a scenario).
+pub fn check_renamed_keys(table: &toml::Table, prefix: &str) -> Result<()> {
+    for (old, new) in RENAMED_KEYS {
+        if let Some(v) = table.get(old) {
+            return Err(Error::invalid(
+                format!("{prefix}.{old}"),
+                v,
+                format!(
+                    "`{old}` is now `{new}`: the base gains are `kp` and `kd` in every controller; write {new} = {v}"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl ControllerConfig {

@@ -56,8 +56,8 @@ impl FuzzyGains {
     /// Base gains and input scalings finite and positive, output scalings
     /// finite and non-negative, the floor in `(0, 1]`.
     pub fn validate(&self) -> Result<()> {
-        check_per_joint("kp0", &self.kp0, 0.0, true, "a gain")?;
-        check_per_joint("kd0", &self.kd0, 0.0, true, "a gain")?;
+        check_per_joint("kp", &self.kp0, 0.0, true, "a gain")?;
+        check_per_joint("kd", &self.kd0, 0.0, true, "a gain")?;
         check_per_joint("k_e", &self.k_e, 0.0, true, "an input scaling")?;
         check_per_joint("k_ec", &self.k_ec, 0.0, true, "an input scaling")?;
         check_per_joint("g_p", &self.g_p, 0.0, false, "an output scaling")?;

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 
 use super::engine::{CompiledSystem, Resolution};
 use super::system::{FisKind, FuzzySystem, Variable};

@@ -694,9 +694,12 @@ pub fn write_fis(system: &FuzzySystem) -> String {
 
 /// Reads and parses a `.fis` file; the error names the file and the line.
 pub fn load_fis(path: &Path) -> Result<FuzzySystem> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::Input(format!("reading {}: {e}", path.display())))?;
-    read_fis(&text).map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))?;
+    read_fis(&text).map_err(|e| Error::Fis {
+        path: path.to_path_buf(),
+        line: e.line,
+        message: e.message,
+    })
 }
 
 /// Writes `system` as a `.fis` file, whole or not at all.

@@ -59,16 +59,16 @@ pub(super) fn mirror_centre(
     let scale = mech.link_length().powi(2).max(mech.radius().powi(2));
     let m2 = m.norm_squared();
     if m2 <= (1e-12 * scale).powi(2) {
-        return Err(Error::Input(format!(
-            "forward kinematics is degenerate at q = [{:.6}, {:.6}, {:.6}] rad: the spherical joints are collinear",
+        return Err(Error::Degenerate(format!(
+            "forward kinematics at q = [{:.6}, {:.6}, {:.6}] rad: the spherical joints are collinear",
             q[0], q[1], q[2]
         )));
     }
     let p = (2.0 * m.dot(&s[0]) / m2) * m;
     let p_norm = p.norm();
     if p_norm <= 1e-12 * mech.link_length() {
-        return Err(Error::Input(format!(
-            "forward kinematics is degenerate at q = [{:.6}, {:.6}, {:.6}] rad: the mirror plane passes through the base centre (p = 0)",
+        return Err(Error::Degenerate(format!(
+            "forward kinematics at q = [{:.6}, {:.6}, {:.6}] rad: the mirror plane passes through the base centre (p = 0)",
             q[0], q[1], q[2]
         )));
     }

@@ -64,7 +64,7 @@ pub fn inverse_kinematics(
 ) -> Result<Vector3<f64>> {
     ensure_finite("p", p.as_slice())?;
     if p.norm() == 0.0 {
-        return Err(Error::Input(
+        return Err(Error::Degenerate(
             "p = [0, 0, 0] is the base centre: the mirror plane of the spheroid wrist is undefined there"
                 .into(),
         ));

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::plot::{Figure, Panel, Series, save_figure};
 use crate::sim::LogRow;

@@ -8,7 +8,7 @@
 
 use std::sync::OnceLock;
 
-use anyhow::{Result, anyhow};
+use crate::error::Result;
 use plotters::style::{FontStyle, register_font};
 
 /// The family name figures ask for. SVG viewers resolve the same generic
@@ -27,7 +27,7 @@ pub fn ensure_registered() -> Result<()> {
                 .map_err(|_| "the embedded DejaVu Sans font could not be parsed".to_string())
         })
         .clone()
-        .map_err(|e| anyhow!(e))
+        .map_err(|e| crate::Error::Drawing(format!("font: {e}")))
 }
 
 #[cfg(test)]

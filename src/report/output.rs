@@ -6,7 +6,7 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Context, IoContext as _, Result};
 
 /// A hidden temporary name beside `path` (`.name.<pid>.<suffix>`), its
 /// folder created: a rename from it to `path` never crosses file systems.
@@ -15,7 +15,7 @@ fn sibling(path: &Path, suffix: &str) -> Result<PathBuf> {
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    fs::create_dir_all(dir).with_context(|| format!("creating folder {}", dir.display()))?;
+    fs::create_dir_all(dir).io("creating folder", &dir)?;
     let name = path
         .file_name()
         .with_context(|| format!("{} does not end in a file or folder name", path.display()))?;
@@ -30,14 +30,10 @@ fn sibling(path: &Path, suffix: &str) -> Result<PathBuf> {
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = sibling(path, "tmp")?;
     let result = (|| -> Result<()> {
-        let mut f =
-            fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        f.write_all(bytes)
-            .with_context(|| format!("writing {}", tmp.display()))?;
-        f.sync_all()
-            .with_context(|| format!("writing {}", tmp.display()))?;
-        fs::rename(&tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+        let mut f = fs::File::create(&tmp).io("creating", &tmp)?;
+        f.write_all(bytes).io("writing", &tmp)?;
+        f.sync_all().io("writing", &tmp)?;
+        fs::rename(&tmp, path).io(&format!("renaming {} to", tmp.display()), path)
     })();
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
@@ -61,11 +57,9 @@ impl StagedDir {
     pub fn new(target: &Path) -> Result<Self> {
         let staging = sibling(target, "staging")?;
         if staging.exists() {
-            fs::remove_dir_all(&staging)
-                .with_context(|| format!("clearing {}", staging.display()))?;
+            fs::remove_dir_all(&staging).io("clearing", &staging)?;
         }
-        fs::create_dir_all(&staging)
-            .with_context(|| format!("creating folder {}", staging.display()))?;
+        fs::create_dir_all(&staging).io("creating folder", &staging)?;
         Ok(StagedDir {
             staging,
             target: target.to_path_buf(),
@@ -81,7 +75,7 @@ impl StagedDir {
     /// Writes one file into the staging folder.
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<()> {
         let path = self.path(name);
-        fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))
+        fs::write(&path, bytes).io("writing", &path)
     }
 
     /// The final location.
@@ -93,24 +87,17 @@ impl StagedDir {
     pub fn commit(mut self) -> Result<PathBuf> {
         if self.target.exists() {
             let old = self.staging.with_extension("old");
-            fs::rename(&self.target, &old)
-                .with_context(|| format!("moving aside {}", self.target.display()))?;
-            fs::rename(&self.staging, &self.target).with_context(|| {
-                format!(
-                    "renaming {} to {}",
-                    self.staging.display(),
-                    self.target.display()
-                )
-            })?;
+            fs::rename(&self.target, &old).io("moving aside", &self.target)?;
+            fs::rename(&self.staging, &self.target).io(
+                &format!("renaming {} to", self.staging.display()),
+                &self.target,
+            )?;
             let _ = fs::remove_dir_all(&old);
         } else {
-            fs::rename(&self.staging, &self.target).with_context(|| {
-                format!(
-                    "renaming {} to {}",
-                    self.staging.display(),
-                    self.target.display()
-                )
-            })?;
+            fs::rename(&self.staging, &self.target).io(
+                &format!("renaming {} to", self.staging.display()),
+                &self.target,
+            )?;
         }
         self.committed = true;
         Ok(self.target.clone())

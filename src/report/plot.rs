@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow, bail, ensure};
+use crate::error::{Context, Result, bail, ensure};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::prelude::*;
@@ -263,8 +263,8 @@ trait Drawing {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>;
 }
 
-fn drawing_error(e: impl std::fmt::Display) -> anyhow::Error {
-    anyhow!("drawing failed: {e}")
+fn drawing_error(e: impl std::fmt::Display) -> crate::Error {
+    crate::Error::Drawing(e.to_string())
 }
 
 fn save<D: Drawing>(item: &D, dir: &Path, stem: &str) -> Result<()> {

@@ -1,9 +1,12 @@
-//! The files of one run: `timeseries.csv` and `summary.json`.
+//! The files of one run: `scenario.toml`, `timeseries.csv`, `summary.json` and its figures.
 
 use std::fmt::Write as _;
+use std::path::Path;
 
 use serde_json::{Value, json};
 
+use crate::error::{IoContext as _, Result};
+use crate::scenario::{RunOutput, Scenario};
 use crate::sim::{Metrics, Outcome, SimResult};
 
 /// The column names of `timeseries.csv`, in order.
@@ -87,4 +90,32 @@ pub fn summary_json(name: &str, controller: &str, result: &SimResult, metrics: &
         json!(result.integrator_rejected),
     );
     v
+}
+
+/// Writes one run's files into `dir` (a folder that is still being staged):
+/// `scenario.toml` (the resolved scenario), `timeseries.csv`, `summary.json`
+/// and, with `figures`, the run's figures.
+pub fn write_run_files(
+    dir: &Path,
+    scenario: &Scenario,
+    out: &RunOutput,
+    figures: bool,
+) -> Result<()> {
+    let controller = out.controller.as_str();
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).io("writing", &path)
+    };
+    write("scenario.toml", scenario.to_toml_string()?.as_bytes())?;
+    write("timeseries.csv", timeseries_csv(&out.result).as_bytes())?;
+    let summary = summary_json(&scenario.name, controller, &out.result, &out.metrics);
+    write(
+        "summary.json",
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )?;
+    if figures && !out.result.rows.is_empty() {
+        let who = format!("{controller} ({})", scenario.name);
+        super::figures::write_run_figures(dir, &out.result.rows, &who, out.gain_units)?;
+    }
+    Ok(())
 }

@@ -203,7 +203,7 @@ pub struct SimResult {
 fn classify(e: &Error) -> Failure {
     match e {
         Error::Singular { .. } => Failure::Singular,
-        Error::Unreachable { .. } | Error::Input(_) => Failure::LeftWorkspace,
+        Error::Unreachable { .. } | Error::Degenerate(_) => Failure::LeftWorkspace,
         _ => Failure::Diverged,
     }
 }

@@ -7,7 +7,7 @@
 //! any run can be re-run alone. The variations of a study are drawn from that
 //! stream in file order, element by element.
 
-use anyhow::{Result, bail, ensure};
+use crate::error::{Result, bail, ensure};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution as _, LogNormal, Normal};

@@ -3,7 +3,7 @@
 //! nothing about which part of the study a folder has, so the shards of a
 //! study and the whole study write the same manifest.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use serde::{Deserialize, Serialize};
 use toml::Value;
 

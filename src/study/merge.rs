@@ -6,7 +6,7 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail, ensure};
+use crate::error::{Context, IoContext as _, Result, bail, ensure};
 
 use super::manifest::Manifest;
 use super::output::{Sources, Written, write_output};
@@ -22,7 +22,7 @@ pub struct MergeResult {
 
 fn read(dir: &Path, name: &str) -> Result<String> {
     let path = dir.join(name);
-    fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
+    fs::read_to_string(&path).io("reading", &path)
 }
 
 /// Merges the study outputs in `dirs` into `target`.

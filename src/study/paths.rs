@@ -9,7 +9,7 @@
 //! are the designed mechanism unless told otherwise), and the plant's payload
 //! keys default to no payload (mass 0, offset 0, inertia 0).
 
-use anyhow::{Result, bail};
+use crate::error::{Result, bail};
 use toml::{Table, Value};
 
 use crate::scenario::get_path;
@@ -111,8 +111,8 @@ pub fn numbers(value: &Value) -> Option<Vec<f64>> {
 pub fn units(path: &str, gain_units: (&str, &str)) -> Option<String> {
     let key = path.rsplit('.').next().unwrap_or(path);
     let u = match key {
-        "kp" | "kp0" => gain_units.0,
-        "kd" | "kd0" => gain_units.1,
+        "kp" => gain_units.0,
+        "kd" => gain_units.1,
         "control_rate" | "frequency" => "Hz",
         "duration" | "step" | "max_step" | "min_step" => "s",
         "torque_limit" | "coulomb" | "amplitude" | "constant" => "N m",

@@ -7,7 +7,7 @@
 //! that differs between two runs of the same study; it is kept out of
 //! `runs.csv`, in `timing.csv`.
 
-use anyhow::{Context, Result, anyhow, bail, ensure};
+use crate::error::{Context, Result, bail, ensure, err};
 
 use super::manifest::Manifest;
 use super::spec::value_text;
@@ -160,13 +160,13 @@ impl RunRecord {
         let mut it = f.iter().copied();
         let mut next = |name: &str| -> Result<(&str, String)> {
             Ok((
-                it.next().ok_or_else(|| anyhow!("no `{name}`"))?,
+                it.next().ok_or_else(|| err!("no `{name}`"))?,
                 name.to_string(),
             ))
         };
         fn parse<T: std::str::FromStr>((s, name): (&str, String)) -> Result<T> {
             s.parse()
-                .map_err(|_| anyhow!("`{name}` = {s:?} is not a valid value"))
+                .map_err(|_| err!("`{name}` = {s:?} is not a valid value"))
         }
         fn parse_opt<T: std::str::FromStr>((s, name): (&str, String)) -> Result<Option<T>> {
             if s.is_empty() {
@@ -183,7 +183,7 @@ impl RunRecord {
             .controllers
             .iter()
             .position(|c| c.label == label)
-            .ok_or_else(|| anyhow!("controller {label:?} is not one of the study's"))?;
+            .ok_or_else(|| err!("controller {label:?} is not one of the study's"))?;
         ensure!(
             grid_point < m.grid_size(),
             "grid_point {grid_point} is out of range"
@@ -322,12 +322,12 @@ pub fn read_timing(text: &str, what: &str) -> Result<Vec<(usize, f64)>> {
         .map(|(i, l)| {
             let (a, b) = l
                 .split_once(',')
-                .ok_or_else(|| anyhow!("{what}: line {}: expected run,run_time_s", i + 2))?;
+                .ok_or_else(|| err!("{what}: line {}: expected run,run_time_s", i + 2))?;
             Ok((
                 a.parse()
-                    .map_err(|_| anyhow!("{what}: line {}: bad run {a:?}", i + 2))?,
+                    .map_err(|_| err!("{what}: line {}: bad run {a:?}", i + 2))?,
                 b.parse()
-                    .map_err(|_| anyhow!("{what}: line {}: bad time {b:?}", i + 2))?,
+                    .map_err(|_| err!("{what}: line {}: bad time {b:?}", i + 2))?,
             ))
         })
         .collect()

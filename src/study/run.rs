@@ -15,7 +15,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use anyhow::{Context, Result, anyhow, bail, ensure};
+use crate::error::{Context, IoContext as _, Result, bail, ensure, err};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use toml::Value;
@@ -49,7 +49,7 @@ impl Subset {
     pub fn parse_runs(list: &str) -> Result<Subset> {
         let mut runs = Vec::new();
         for part in list.split(',').map(str::trim) {
-            let bad = || anyhow!("--runs {list:?}: `{part}` is not a run index or a range a-b");
+            let bad = || err!("--runs {list:?}: `{part}` is not a run index or a range a-b");
             if let Some((a, b)) = part.split_once('-') {
                 let (a, b): (usize, usize) = (
                     a.trim().parse().map_err(|_| bad())?,
@@ -68,13 +68,15 @@ impl Subset {
 
     /// `"K/N"`, `1 <= K <= N`.
     pub fn parse_shard(s: &str) -> Result<Subset> {
-        let bad = || anyhow!("--shard {s:?}: expected K/N with 1 <= K <= N, for example 3/8");
+        let bad = || err!("--shard {s:?}: expected K/N with 1 <= K <= N, for example 3/8");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let (index, count): (usize, usize) = (
             k.trim().parse().map_err(|_| bad())?,
             n.trim().parse().map_err(|_| bad())?,
         );
-        ensure!(count >= 1 && (1..=count).contains(&index), bad());
+        if !(count >= 1 && (1..=count).contains(&index)) {
+            return Err(bad());
+        }
         Ok(Subset::Shard { index, count })
     }
 
@@ -153,7 +155,7 @@ pub(crate) fn draw_overrides(
         let reference = base_value(resolved, reference_path)
             .as_ref()
             .and_then(numbers)
-            .ok_or_else(|| anyhow!("`{reference_path}` has no numeric base value"))?;
+            .ok_or_else(|| err!("`{reference_path}` has no numeric base value"))?;
         let values = v.value(q, &reference)?;
         overrides.push((v.path.clone(), v.to_toml(&values)));
         varied.extend(values);
@@ -191,7 +193,7 @@ pub fn plan(study: &Study, run: usize) -> Result<PlannedRun> {
     } else {
         case.scenario
             .with_overrides(&overrides)
-            .map_err(|e| anyhow!("{e}"))?
+            .map_err(|e| err!("{e}"))?
     };
     Ok(PlannedRun {
         id,
@@ -253,7 +255,7 @@ pub fn execute(study: &Study, run: usize) -> Result<(PlannedRun, RunOutput)> {
     let out = p
         .scenario
         .run(&mut |_| {})
-        .map_err(|e| anyhow!("{}: {e}", describe(study, p.id)))?;
+        .map_err(|e| err!("{}: {e}", describe(study, p.id)))?;
     Ok((p, out))
 }
 
@@ -274,7 +276,7 @@ pub fn in_pool<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) ->
 
 /// Checks that every run in `runs` can be planned, naming the first that cannot.
 pub fn check_plans(study: &Study, runs: &[usize]) -> Result<()> {
-    let mut errors: Vec<(usize, anyhow::Error)> = runs
+    let mut errors: Vec<(usize, crate::Error)> = runs
         .par_iter()
         .filter_map(|&k| {
             plan(study, k)
@@ -377,7 +379,7 @@ const JOURNAL: &str = "journal.csv";
 /// Reads a journal, dropping a last line cut short by an interruption (and
 /// truncating the file to its complete lines).
 fn read_journal(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>> {
-    let bytes = fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let bytes = fs::read(path).io("reading", &path)?;
     let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let text = std::str::from_utf8(&bytes[..complete])
         .with_context(|| format!("{}: not UTF-8", path.display()))?;
@@ -386,7 +388,7 @@ fn read_journal(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>> {
             .write(true)
             .open(path)
             .and_then(|f| f.set_len(complete as u64))
-            .with_context(|| format!("truncating {}", path.display()))?;
+            .io("truncating", &path)?;
     }
     if text.is_empty() {
         atomic_write(path, journal_header(m).as_bytes())?;
@@ -416,7 +418,7 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
     let journal_path = partial.join(JOURNAL);
     let info_path = partial.join("partial.json");
     let fresh = !partial.exists();
-    fs::create_dir_all(&partial).with_context(|| format!("creating {}", partial.display()))?;
+    fs::create_dir_all(&partial).io("creating", &partial)?;
     // One sweep at a time per output: the lock goes with the process, even
     // when it is killed.
     let lock_path = partial.join(".lock");
@@ -425,7 +427,7 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
         .truncate(false)
         .write(true)
         .open(&lock_path)
-        .with_context(|| format!("creating {}", lock_path.display()))?;
+        .io("creating", &lock_path)?;
     match lock.try_lock() {
         Ok(()) => {}
         Err(fs::TryLockError::WouldBlock) => bail!(
@@ -434,12 +436,12 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
             lock_path.display()
         ),
         Err(fs::TryLockError::Error(e)) => {
-            return Err(e).with_context(|| format!("locking {}", lock_path.display()));
+            return Err(e).io("locking", &lock_path);
         }
     }
     if o.restart && !fresh {
-        for entry in fs::read_dir(&partial)? {
-            let path = entry?.path();
+        for entry in fs::read_dir(&partial).io("reading folder", &partial)? {
+            let path = entry.io("reading folder", &partial)?.path();
             if path == lock_path {
                 continue;
             }
@@ -448,18 +450,24 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
             } else {
                 fs::remove_file(&path)
             }
-            .with_context(|| format!("removing {}", path.display()))?;
+            .io("removing", &path)?;
         }
     }
     let done: Vec<RunRecord> = if !fresh && info_path.exists() {
-        let text = fs::read_to_string(&info_path).with_context(|| {
+        let text = fs::read_to_string(&info_path)
+            .io("reading", &info_path)
+            .with_context(|| {
+                format!(
+                    "{} exists but has no readable partial.json: remove it, or pass --restart",
+                    partial.display()
+                )
+            })?;
+        let found: PartialInfo = serde_json::from_str(&text).with_context(|| {
             format!(
-                "{} exists but has no readable partial.json: remove it, or pass --restart",
-                partial.display()
+                "{} is corrupt: pass --restart to discard the unfinished study and start again",
+                info_path.display()
             )
         })?;
-        let found: PartialInfo = serde_json::from_str(&text)
-            .with_context(|| format!("reading {}", info_path.display()))?;
         if found != info {
             bail!(
                 "{} holds an unfinished run of {} (study `{}`, fingerprint {}, selection {}), not of this one \
@@ -517,7 +525,7 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
         OpenOptions::new()
             .append(true)
             .open(&journal_path)
-            .with_context(|| format!("opening {}", journal_path.display()))?,
+            .io("opening", &journal_path)?,
     );
     let record_run = |p: &PlannedRun, out: &RunOutput, r: &RunRecord| -> Result<()> {
         let line = csv_line(&r.fields(&manifest, true));
@@ -526,7 +534,7 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
             .lock()
             .expect("no panic holds the lock")
             .write_all(line.as_bytes())
-            .with_context(|| format!("appending to {}", journal_path.display()))?;
+            .io("appending to", &journal_path)?;
         if let Some(f) = o.on_run {
             f(p, out, &partial)?;
         }
@@ -555,17 +563,19 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
         &records,
         o.figures,
     )?;
-    for entry in fs::read_dir(&partial)? {
-        let entry = entry?;
+    for entry in fs::read_dir(&partial).io("reading folder", &partial)? {
+        let entry = entry.io("reading folder", &partial)?;
         let name = entry.file_name();
-        if entry.file_type()?.is_dir() && name.to_string_lossy().starts_with("run-") {
+        if entry.file_type().io("reading folder", &partial)?.is_dir()
+            && name.to_string_lossy().starts_with("run-")
+        {
             fs::rename(entry.path(), staged.path(&name.to_string_lossy()))
-                .with_context(|| format!("moving {}", entry.path().display()))?;
+                .io("moving", &entry.path())?;
         }
     }
     let dir = staged.commit()?;
     drop(lock);
-    fs::remove_dir_all(&partial).with_context(|| format!("removing {}", partial.display()))?;
+    fs::remove_dir_all(&partial).io("removing", &partial)?;
     Ok(SweepResult {
         dir,
         records,

@@ -37,7 +37,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail, ensure};
+use crate::error::{Context, IoContext as _, Result, bail, ensure, err};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
@@ -290,8 +290,7 @@ pub fn value_number(v: &Value) -> Option<f64> {
 impl Study {
     /// Reads a study file; a relative `base` is resolved against its folder.
     pub fn from_file(path: &Path) -> Result<Study> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read study {}", path.display()))?;
+        let text = std::fs::read_to_string(path).io("cannot read study", &path)?;
         let dir = path
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -309,7 +308,7 @@ impl Study {
 
     fn parse(text: &str, dir: &Path, fallback_name: Option<&str>) -> Result<Study> {
         let file: StudyFile = toml::from_str(text)
-            .map_err(|e| anyhow::anyhow!("not a valid study file: {}", e.to_string().trim_end()))?;
+            .map_err(|e| err!("not a valid study file: {}", e.to_string().trim_end()))?;
         let name = file
             .name
             .clone()
@@ -392,7 +391,7 @@ impl Study {
             .map(|c| {
                 check_path(&c.resolved, path, what).map_err(|e| {
                     if several {
-                        anyhow::anyhow!("{e} (under controller `{}`)", c.label)
+                        err!("{e} (under controller `{}`)", c.label)
                     } else {
                         e
                     }
@@ -498,7 +497,7 @@ impl Study {
             for c in &self.controllers {
                 let v = check_path(&c.resolved, reference, &what)?;
                 let nums = numbers(&v).ok_or_else(|| {
-                    anyhow::anyhow!(
+                    err!(
                         "{what}: relative to `{reference}` = {v}, which is not a number or an array of numbers"
                     )
                 })?;
@@ -592,7 +591,7 @@ impl Study {
         for c in &self.controllers {
             for v in &values {
                 let at = |e: String| {
-                    anyhow::anyhow!(
+                    err!(
                         "{what}: value {} does not make a valid scenario{}: {e}",
                         value_text(v),
                         if self.controllers.len() > 1 {
@@ -740,13 +739,14 @@ impl Fnv64 {
 fn base_scenario(file: &StudyFile, dir: &Path) -> Result<Scenario> {
     match &file.base {
         None => Scenario::from_table(&file.scenario, dir)
-            .map_err(|e| anyhow::anyhow!("[scenario] on the default experiment: {e}")),
+            .map_err(|e| err!("[scenario] on the default experiment: {e}")),
         Some(rel) => {
             let path = dir.join(rel);
             let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("base = {:?}: cannot read {}", rel, path.display()))?;
+                .io("reading", &path)
+                .with_context(|| format!("base = {rel:?}"))?;
             let mut table: Table = toml::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("base = {:?}: not a valid TOML scenario: {e}", rel))?;
+                .map_err(|e| err!("base = {:?}: not a valid TOML scenario: {e}", rel))?;
             if !table.contains_key("name")
                 && let Some(stem) = path.file_stem()
             {
@@ -758,7 +758,7 @@ fn base_scenario(file: &StudyFile, dir: &Path) -> Result<Scenario> {
                 .unwrap_or(Path::new("."));
             merge_tables(&mut table, &file.scenario);
             Scenario::from_table(&table, base_dir)
-                .map_err(|e| anyhow::anyhow!("base = {:?} with the study's [scenario]: {e}", rel))
+                .map_err(|e| err!("base = {:?} with the study's [scenario]: {e}", rel))
         }
     }
 }
@@ -805,7 +805,7 @@ fn controller_cases(file: &StudyFile, base: &Scenario) -> Result<Vec<ControllerC
         merge_tables(&mut table, &over);
         let scenario = base
             .with_overrides(&[("controller".into(), Value::Table(table))])
-            .map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
+            .map_err(|e| err!("{what}: {e}"))?;
         let resolved = scenario.resolved_table()?;
         let table = resolved
             .get("controller")
@@ -826,7 +826,7 @@ fn controller_cases(file: &StudyFile, base: &Scenario) -> Result<Vec<ControllerC
         }
         let setup = scenario
             .setup()
-            .map_err(|e| anyhow::anyhow!("{what} (`{label}`): {e}"))?;
+            .map_err(|e| err!("{what} (`{label}`): {e}"))?;
         let units = setup.controller.gain_units();
         cases.push(ControllerCase {
             name: setup.controller.name().to_string(),

@@ -36,7 +36,7 @@
 
 use std::sync::Mutex;
 
-use anyhow::{Context, Result, anyhow, bail, ensure};
+use crate::error::{Context, Result, bail, ensure, err};
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
@@ -159,9 +159,9 @@ impl Statistic {
             "mean" => Statistic::Mean,
             "max" => Statistic::Max,
             p if p.starts_with('p') => {
-                let v: f64 = p[1..].parse().map_err(|_| {
-                    anyhow!("statistic {s:?}: expected \"mean\", \"max\" or \"pNN\"")
-                })?;
+                let v: f64 = p[1..]
+                    .parse()
+                    .map_err(|_| err!("statistic {s:?}: expected \"mean\", \"max\" or \"pNN\""))?;
                 ensure!(
                     (0.0..=100.0).contains(&v),
                     "statistic {s:?}: the percentile must be within 0..=100"
@@ -245,7 +245,7 @@ impl TuneSettings {
                 .iter()
                 .position(|c| &c.label == l)
                 .ok_or_else(|| {
-                    anyhow!(
+                    err!(
                         "controller = {l:?} is not one of the study's ({})",
                         labels()
                     )
@@ -278,7 +278,7 @@ impl TuneSettings {
             }
             let base = check_path(&case.resolved, &p.path, &what)?;
             let nums = numbers(&base).ok_or_else(|| {
-                anyhow!(
+                err!(
                     "{what}: `{}` = {base} is not a number or an array of numbers",
                     p.path
                 )
@@ -319,7 +319,7 @@ impl TuneSettings {
                 case.scenario
                     .with_overrides(&[(tp.path.clone(), tp.to_toml(x))])
                     .map_err(|e| {
-                        anyhow!("{what}: the value {x} does not make a valid scenario: {e}")
+                        err!("{what}: the value {x} does not make a valid scenario: {e}")
                     })?;
             }
             parameters.push(tp);
@@ -441,8 +441,8 @@ pub fn evaluate(
             let s = case
                 .scenario
                 .with_overrides(&overrides)
-                .map_err(|e| anyhow!("draw {d}: {e}"))?;
-            let out = s.run(&mut |_| {}).map_err(|e| anyhow!("draw {d}: {e}"))?;
+                .map_err(|e| err!("draw {d}: {e}"))?;
+            let out = s.run(&mut |_| {}).map_err(|e| err!("draw {d}: {e}"))?;
             Ok(out.metrics)
         })
         .collect::<Result<_>>()?;
@@ -471,7 +471,7 @@ struct Objective<'a> {
     log: &'a Mutex<Vec<Evaluation>>,
     /// The first error: argmin's Nelder-Mead cannot take one during its
     /// first simplex, so the error is kept here and the search stopped.
-    error: &'a Mutex<Option<anyhow::Error>>,
+    error: &'a Mutex<Option<crate::Error>>,
     on_eval: Option<&'a (dyn Fn(&Evaluation) + Sync)>,
 }
 
@@ -486,7 +486,7 @@ impl CostFunction for Objective<'_> {
             .expect("no panic holds the lock")
             .is_some()
         {
-            return Err(anyhow!("stopped after an error"));
+            return Err(argmin::core::Error::msg("stopped after an error"));
         }
         let values: Vec<f64> = self
             .settings
@@ -530,7 +530,7 @@ pub fn tune(
     on_eval: Option<&(dyn Fn(&Evaluation) + Sync)>,
 ) -> Result<TuneResult> {
     let mut t = study.tune.clone().ok_or_else(|| {
-        anyhow!("the study has no [tune] section: say what to tune and what to minimise")
+        err!("the study has no [tune] section: say what to tune and what to minimise")
     })?;
     if let Some(n) = iterations {
         ensure!(n >= 1, "--iterations 0: nothing would be tried");
@@ -574,7 +574,7 @@ pub fn tune(
         if let Some(e) = error.lock().expect("no panic holds the lock").take() {
             return Err(e.context("evaluating the objective"));
         }
-        run.map_err(|e| anyhow!("the optimiser failed: {e}"))
+        run.map_err(|e| err!("the optimiser failed: {e}"))
     })??;
     let evaluations = log.into_inner().expect("no panic holds the lock");
     ensure!(!evaluations.is_empty(), "the optimiser evaluated nothing");
@@ -615,7 +615,7 @@ impl TuneResult {
         t.insert("controller".into(), Value::Table(case.table.clone()));
         let best = &self.evaluations[self.best];
         for (p, &x) in self.parameters.iter().zip(&best.values) {
-            set_path(&mut t, &p.path, p.to_toml(x)).map_err(|e| anyhow!("{e}"))?;
+            set_path(&mut t, &p.path, p.to_toml(x)).map_err(|e| err!("{e}"))?;
         }
         let body = toml::to_string(&t).context("writing the snippet")?;
         Ok(format!(

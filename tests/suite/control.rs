@@ -920,8 +920,8 @@ fn config_fuzzy_defaults_and_fis_files() {
     let text = toml::to_string(&c).unwrap();
     assert_eq!(toml::from_str::<ControllerConfig>(&text).unwrap(), c);
     for key in [
-        "kp0",
-        "kd0",
+        "kp",
+        "kd",
         "k_e",
         "k_ec",
         "g_p",

@@ -354,7 +354,7 @@ fn an_interrupted_study_resumes_into_the_uninterrupted_output() {
     let finished = AtomicUsize::new(0);
     let stop_after_three = |_: &spw::study::PlannedRun, _: &spw::scenario::RunOutput, _: &Path| {
         if finished.fetch_add(1, Ordering::SeqCst) + 1 >= 3 {
-            anyhow::bail!("interrupted");
+            return Err(spw::Error::InvalidInput("interrupted".into()));
         }
         Ok(())
     };
