@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use spw::report::compare::compare as run_comparison;
-use spw::report::output::StagedDir;
+use spw::report::output::{StagedDir, check_destination};
 
 use super::simulate::{load_scenario, print_summary};
 
@@ -20,9 +20,6 @@ pub struct CompareArgs {
     /// Skip the figures.
     #[arg(long)]
     no_figures: bool,
-    /// Replace the output folder even if spw did not write it.
-    #[arg(long)]
-    force: bool,
 }
 
 pub fn compare(a: CompareArgs) -> Result<()> {
@@ -31,6 +28,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-compare", base.name)));
+    check_destination(&target)?;
     let comparison = run_comparison(&base)?;
     let dir = StagedDir::new(&target)?;
     comparison.write(&dir.path(""), base.output.figures && !a.no_figures)?;

@@ -223,6 +223,11 @@ pub struct WorkspaceArgs {
 }
 
 pub fn workspace(a: WorkspaceArgs) -> Result<()> {
+    anyhow::ensure!(
+        a.cond_limit.is_finite() && a.cond_limit > 1.0,
+        "--cond-limit must be a finite number above 1, got {}",
+        a.cond_limit
+    );
     let mech = load_mechanism(a.mechanism.as_deref())?;
     let n = a.points as usize;
     let grid = WorkspaceGrid::enclosing(&mech, [n, n, n]);

@@ -39,6 +39,9 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Replace an output folder (or a file in its place) that spw did not write.
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -71,6 +74,25 @@ enum Command {
     Eval,
 }
 
+impl Command {
+    /// The command's name, as recorded in the manifest of its output folders.
+    fn name(&self) -> &'static str {
+        match self {
+            Command::Ik(_) => "ik",
+            Command::Fk(_) => "fk",
+            Command::Workspace(_) => "workspace",
+            Command::Trajectory(_) => "trajectory",
+            Command::Fuzzy { .. } => "fuzzy",
+            Command::Simulate(_) => "simulate",
+            Command::ModelError(_) => "model-error",
+            Command::Compare(_) => "compare",
+            Command::Sweep(_) => "sweep",
+            Command::Tune(_) => "tune",
+            Command::Eval => "eval",
+        }
+    }
+}
+
 /// Writes a command's text to standard output. A reader that closed the pipe
 /// early (`spw trajectory | head`) has all it wanted: not an error, and no panic
 /// as `println!` would.
@@ -87,6 +109,15 @@ pub fn emit(text: &str) -> anyhow::Result<()> {
 /// Parses the command line and runs it; errors print as one clear message.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    spw::report::output::set_writer(cli.command.name(), cli.force);
+    // An interrupted command leaves no staging folder behind (the old output
+    // stays, or the new one is complete); exit status 130 as after SIGINT.
+    if let Err(e) = ctrlc::set_handler(|| {
+        spw::report::output::remove_staging();
+        std::process::exit(130);
+    }) {
+        eprintln!("warning: cannot catch SIGINT/SIGTERM: {e}");
+    }
     let result = match cli.command {
         Command::Ik(a) => kinematics::ik(a),
         Command::Fk(a) => kinematics::fk(a),

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use spw::report::model_error::ModelErrorReport;
-use spw::report::output::StagedDir;
+use spw::report::output::{StagedDir, check_destination};
 
 use super::simulate::load_scenario;
 
@@ -23,9 +23,15 @@ pub struct ModelErrorArgs {
 }
 
 pub fn model_error(a: ModelErrorArgs) -> Result<()> {
+    anyhow::ensure!(
+        a.step.is_finite() && a.step > 0.0,
+        "--step must be a positive number of seconds, got {}",
+        a.step
+    );
     let scenario = load_scenario(a.file.as_deref())?;
-    let report = ModelErrorReport::of(&scenario, a.step)?;
     let target = a.out.unwrap_or_else(|| PathBuf::from("out/model-error"));
+    check_destination(&target)?;
+    let report = ModelErrorReport::of(&scenario, a.step)?;
     let dir = StagedDir::new(&target)?;
     report.write(&dir.path(""))?;
     let written = dir.commit()?;

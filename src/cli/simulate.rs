@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use spw::report::output::StagedDir;
+use spw::report::output::{StagedDir, check_destination};
 use spw::report::run;
 use spw::scenario::{RunOutput, Scenario};
 use spw::sim::Outcome;
@@ -100,6 +100,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let scenario = load_scenario(a.file.as_deref())?;
     let target = a.out.clone().unwrap_or_else(|| scenario.output_dir());
     let figures_on = scenario.output.figures && !a.no_figures;
+    check_destination(&target)?;
     let out = run_with_progress(&scenario, &scenario.name).context("running the scenario")?;
     let dir = StagedDir::new(&target)?;
     run::write_run_files(&dir.path(""), &scenario, &out, figures_on)?;

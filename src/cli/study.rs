@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use spw::error::IoContext as _;
-use spw::report::output::StagedDir;
+use spw::report::output::{StagedDir, check_destination};
 use spw::report::plot::save_figure;
 use spw::study::summary::{Summary, case_label};
 use spw::study::tune::Evaluation;
@@ -234,6 +234,7 @@ pub fn tune(a: TuneArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(format!("{}-tune", study.name)));
+    check_destination(&target)?;
     let best = std::sync::Mutex::new(f64::INFINITY);
     let on_eval = |e: &Evaluation| {
         let mut b = best.lock().expect("no panic holds the lock");

@@ -408,6 +408,7 @@ fn journal_header(m: &Manifest) -> String {
 pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResult> {
     let manifest = Manifest::of(study)?;
     let selected = o.subset.indices(study.run_count())?;
+    crate::report::output::check_destination(target)?;
     let partial = partial_dir(target)?;
     let info = PartialInfo {
         study: study.name.clone(),

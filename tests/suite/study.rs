@@ -118,7 +118,8 @@ fn output_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
                 fs::read(e.path()).unwrap(),
             )
         })
-        .filter(|(n, _)| n != "timing.csv")
+        // The manifest names the command that wrote the folder (sweep, or sweep merge).
+        .filter(|(n, _)| n != "timing.csv" && n != ".spw-output.json")
         .collect();
     files.sort();
     files
