@@ -162,6 +162,160 @@ fn section<T: for<'de> Deserialize<'de>>(table: &Table, key: &str, label: &str) 
         .map_err(|e: toml::de::Error| Error::InvalidInput(format!("[{label}]: {}", e.message())))
 }
 
+/// What a key takes, in words, for the keys whose serde expectation
+/// (`f64`, `u64`, a length) would not tell a user what to write.
+const EXPECTED: [(&str, &str); 12] = [
+    ("sim.control_rate", "a number of control steps per second"),
+    ("sim.duration", "a number of seconds"),
+    (
+        "sim.torque_limit",
+        "an array of 3 torque limits in N m, one per joint",
+    ),
+    (
+        "sim.initial_offset",
+        "an array of 3 joint offsets in rad, one per joint",
+    ),
+    ("sim.settling_band", "a task-error band in m"),
+    ("sim.max_joint_rate", "a joint rate in rad/s"),
+    ("sim.max_reference_cond", "a condition number"),
+    (
+        "sim.sensors.encoder_counts",
+        "a whole number of encoder counts per revolution, at least 0",
+    ),
+    ("sim.sensors.seed", "a whole number"),
+    (
+        "controller.kp",
+        "a gain: a number, or an array of 3 numbers (one per joint)",
+    ),
+    (
+        "controller.kd",
+        "a gain: a number, or an array of 3 numbers (one per joint)",
+    ),
+    (
+        "plant.friction.viscous",
+        "a number, or an array of 3 numbers (one per joint)",
+    ),
+];
+
+/// At most this many characters of a value in a message.
+const EXCERPT: usize = 60;
+
+/// A value as a message shows it: its type in words and a short excerpt.
+fn describe(v: &Value) -> String {
+    let text = match v {
+        Value::String(s) => format!("the string {:?}", s),
+        Value::Integer(i) => format!("the integer {i}"),
+        Value::Float(x) => format!("the number {x}"),
+        Value::Boolean(b) => format!("the boolean {b}"),
+        Value::Datetime(d) => format!("the date {d}"),
+        Value::Array(a) => format!("an array of {} value(s) {v}", a.len()),
+        Value::Table(_) => format!("a table {v}"),
+    };
+    excerpt(&text)
+}
+
+/// `text` cut to [`EXCERPT`] characters (marked with an ellipsis).
+pub fn excerpt(text: &str) -> String {
+    if text.chars().count() <= EXCERPT {
+        return text.to_string();
+    }
+    let cut: String = text.chars().take(EXCERPT).collect();
+    format!("{cut}... ({} characters in all)", text.chars().count())
+}
+
+/// The leaf key paths of a table (`a.b.c` for nested tables), in order.
+fn leaves(t: &Table, prefix: &str, out: &mut Vec<(String, Value)>) {
+    for (k, v) in t {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(sub) if !sub.is_empty() => leaves(sub, &path, out),
+            _ => out.push((path, v.clone())),
+        }
+    }
+}
+
+/// The 1-based line of the key at a dotted path in `text`, if the text sets it.
+fn line_of(text: &str, path: &str) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut table: &DeTable = root.get_ref();
+    let parts: Vec<&str> = path.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        let (key, value) = table.iter().find(|(k, _)| k.get_ref() == part)?;
+        if i + 1 == parts.len() {
+            let at = key.span().start;
+            return Some(text[..at.min(text.len())].matches('\n').count() + 1);
+        }
+        match value.get_ref() {
+            DeValue::Table(t) => table = t,
+            _ => return None,
+        }
+    }
+    None
+}
+
+/// Finds the key of the user's `[key]` table that makes the section fail,
+/// and says what it takes and what it got, at which line of `text`.
+fn key_error<T: for<'de> Deserialize<'de>>(
+    text: &str,
+    user: &Table,
+    defaults: &Table,
+    key: &str,
+    fallback: Error,
+) -> Error {
+    let Some(Value::Table(mine)) = user.get(key) else {
+        return fallback;
+    };
+    let mut found = Vec::new();
+    leaves(mine, "", &mut found);
+    for (path, value) in found {
+        // The default section with only this key of the user's (the default
+        // of the user's `kind` when it changes the kind).
+        let mut alone = defaults
+            .get(key)
+            .and_then(Value::as_table)
+            .cloned()
+            .unwrap_or_default();
+        if let Some(kind) = mine.get("kind") {
+            if alone.get("kind") != Some(kind) {
+                alone = Table::from_iter([("kind".to_string(), kind.clone())]);
+            }
+        }
+        if set_path(&mut alone, &path, value.clone()).is_err() {
+            continue;
+        }
+        let Err(e) = Value::Table(alone).try_into::<T>() else {
+            continue;
+        };
+        let full = format!("{key}.{path}");
+        let serde = e.message().to_string();
+        let expected = EXPECTED
+            .iter()
+            .find(|(k, _)| *k == full)
+            .map(|(_, what)| what.to_string())
+            .or_else(|| {
+                serde
+                    .split_once(", expected ")
+                    .map(|(_, what)| what.trim().to_string())
+            });
+        let what = match (serde.strip_prefix("unknown field "), expected) {
+            (Some(rest), _) => {
+                let known = rest.split_once(", expected one of ").map_or("", |(_, k)| k);
+                format!("unknown key (the keys here are {})", known.replace('`', ""))
+            }
+            (None, Some(what)) => format!("expected {what}, got {}", describe(&value)),
+            (None, None) => excerpt(&serde),
+        };
+        let line = line_of(text, &full).map_or(String::new(), |n| format!("line {n}: "));
+        return Error::InvalidInput(format!("{line}{full}: {what}"));
+    }
+    fallback
+}
+
 /// Splits `extra` keys out of a table, deserialising the rest as mechanism keys.
 fn mechanism_overrides(
     table: &Table,
@@ -195,8 +349,13 @@ impl Scenario {
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Scenario::parse(&text, base, stem.as_deref())
-            .map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))
+        Scenario::parse(&text, base, stem.as_deref()).map_err(|e| match e {
+            // `line N: key: ...` reads as `file line N: key: ...`.
+            Error::InvalidInput(m) if m.starts_with("line ") => {
+                Error::InvalidInput(format!("{} {m}", path.display()))
+            }
+            e => Error::InvalidInput(format!("{}: {e}", path.display())),
+        })
     }
 
     /// Parses a scenario from TOML text, on top of the default experiment
@@ -238,6 +397,11 @@ impl Scenario {
             Some(Value::String(s)) => Some(s.clone()),
             Some(other) => return Err(Error::invalid("description", other, "must be a string")),
         };
+        if let Some(Value::Table(c)) = user.get("controller") {
+            crate::control::config::check_renamed_keys(c, "controller")?;
+        }
+        let defaults: Table =
+            toml::from_str(PAPER_SCENARIO).expect("the embedded paper scenario parses");
         let mechanism: MechanismConfig = section(&table, "mechanism", "mechanism")?;
         let (plant_overrides, plant_extra) =
             mechanism_overrides(&table, "plant", &["friction", "disturbance"])?;
@@ -277,8 +441,11 @@ impl Scenario {
                 overrides: estimate_overrides,
             },
             trajectory: section(&table, "trajectory", "trajectory")?,
-            controller: section(&table, "controller", "controller")?,
-            sim: section(&table, "sim", "sim")?,
+            controller: section(&table, "controller", "controller").map_err(|e| {
+                key_error::<ControllerConfig>(text, &user, &defaults, "controller", e)
+            })?,
+            sim: section(&table, "sim", "sim")
+                .map_err(|e| key_error::<SimSettings>(text, &user, &defaults, "sim", e))?,
             output: section(&table, "output", "output")?,
             base_dir: base_dir.to_path_buf(),
         };

@@ -139,6 +139,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         };
         Path::new("out").join(name)
     });
+    check_destination(&target)?;
     let bar = progress_bar();
     bar.set_prefix(study.name.clone());
     let started = |done: usize, todo: usize| {
@@ -176,15 +177,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         },
     );
     bar.finish_and_clear();
-    let result = result.with_context(|| {
-        format!(
-            "study `{}` (finished runs are kept in {}; run the same command again to resume)",
-            study.name,
-            spw::study::run::partial_dir(&target)
-                .map(|p| p.display().to_string())
-                .unwrap_or_default()
-        )
-    })?;
+    let result = result.with_context(|| format!("study `{}`", study.name))?;
     let m = Manifest::of(&study)?;
     say!(
         "study {}: {} of {} runs ({} now, {} resumed) in {:.1} s",

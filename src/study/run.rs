@@ -430,12 +430,27 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
         .open(&lock_path)
         .io("creating", &lock_path)?;
     match lock.try_lock() {
-        Ok(()) => {}
-        Err(fs::TryLockError::WouldBlock) => bail!(
-            "another spw sweep is writing {} (it holds {}): wait for it to finish",
-            target.display(),
-            lock_path.display()
-        ),
+        Ok(()) => {
+            // The holder's process id, for the message of a sweep that finds it locked.
+            let _ = (&lock)
+                .set_len(0)
+                .and_then(|()| (&lock).write_all(std::process::id().to_string().as_bytes()));
+        }
+        Err(fs::TryLockError::WouldBlock) => {
+            let holder = fs::read_to_string(&lock_path).unwrap_or_default();
+            let holder = holder.trim();
+            bail!(
+                "another spw sweep{} is writing {} (it holds the lock {}): wait for it to finish, \
+                 or give this one another --out",
+                if holder.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (process {holder})")
+                },
+                target.display(),
+                lock_path.display()
+            )
+        }
         Err(fs::TryLockError::Error(e)) => {
             return Err(e).io("locking", &lock_path);
         }
@@ -487,7 +502,12 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
             );
         }
         if journal_path.exists() {
-            read_journal(&journal_path, &manifest)?
+            read_journal(&journal_path, &manifest).with_context(|| {
+                format!(
+                    "the journal of the unfinished study is corrupt: pass --restart to discard {} and start again",
+                    partial.display()
+                )
+            })?
         } else {
             atomic_write(&journal_path, journal_header(&manifest).as_bytes())?;
             Vec::new()
@@ -544,7 +564,13 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
     let new = in_pool(o.threads, || -> Result<Vec<RunRecord>> {
         check_plans(study, &todo)?;
         run_all(study, &todo, &record_run)
-    })??;
+    })?
+    .with_context(|| {
+        format!(
+            "finished runs are kept in {}; run the same command again to resume",
+            partial.display()
+        )
+    })?;
     drop(journal);
 
     let resumed = done.len();
