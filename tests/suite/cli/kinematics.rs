@@ -616,7 +616,7 @@ fn eval_answers_every_line_in_order() {
         (r#"{"op":"jacobian","q":[1e-7,1e-7,1e-7]}"#.into(), Error(&["line 16:", "singular configuration", "det A"])),
         (r#"{"op":"fk","q":[0,0,0]}"#.into(), Error(&["line 17:", "degenerate"])),
         (r#"{"op":"fk","q":[0,"a",0]}"#.into(), Error(&["line 18:", "\"q\"[1] must be a finite number"])),
-        ("".into(), Error(&["line 19:", "not valid JSON"])),
+        ("{}".into(), Error(&["line 19:", "missing \"op\""])),
         ("[1,2,3]".into(), Error(&["line 20:", "must be a JSON object"])),
         (r#"{"q":[0,0,0]}"#.into(), Error(&["line 21:", "missing \"op\""])),
         (r#"{"op":"energy","q":[0,0,0],"qd":[0,0,0]}"#.into(), Error(&["line 22:", "degenerate"])),

@@ -1,9 +1,9 @@
 //! The dynamic ops of `spw eval`: `dynamics`, `forward_dynamics`, `energy`.
 
 use serde_json::{Value, json};
-use spw::dynamics::{Dynamics, FullModel, LumpedModel, ModelKind};
+use crate::dynamics::{Dynamics, FullModel, LumpedModel, ModelKind};
 
-use super::{Request, mat3_json, vec3_json};
+use super::request::{Request, mat3_json, vec3_json};
 
 /// The model named by `"model"` (default `"full"`), on the request's mechanism.
 fn model(req: &mut Request) -> Result<Box<dyn Dynamics>, String> {

@@ -1,9 +1,9 @@
 //! The kinematic ops of `spw eval`: `ik`, `fk`, `jacobian`.
 
 use serde_json::{Value, json};
-use spw::kinematics::{KinematicsData, KneeMode, forward_kinematics, inverse_kinematics};
+use crate::kinematics::{KinematicsData, KneeMode, forward_kinematics, inverse_kinematics};
 
-use super::{Request, mat3_json, vec3_json};
+use super::request::{Request, mat3_json, vec3_json};
 
 pub fn ik(req: &mut Request) -> Result<Value, String> {
     let mech = req.mechanism()?;
@@ -13,7 +13,8 @@ pub fn ik(req: &mut Request) -> Result<Value, String> {
         Some("in") => KneeMode::In,
         Some(other) => {
             return Err(format!(
-                "\"mode\" must be \"out\" or \"in\", got \"{other}\""
+                "\"mode\" must be \"out\" or \"in\", got \"{}\"",
+                super::json::excerpt(other)
             ));
         }
     };
