@@ -1,7 +1,7 @@
 //! The dynamic ops of `spw eval`: `dynamics`, `forward_dynamics`, `energy`.
 
-use serde_json::{Value, json};
 use crate::dynamics::{Dynamics, FullModel, LumpedModel, ModelKind};
+use serde_json::{Value, json};
 
 use super::request::{Request, mat3_json, vec3_json};
 

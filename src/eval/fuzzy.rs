@@ -27,7 +27,7 @@ use crate::fuzzy::{
 pub const CACHE_ENTRIES: usize = 32;
 
 /// About the most memory the kept systems take, in bytes.
-pub const CACHE_BYTES: usize = 64 << 20;
+pub const CACHE_BYTES: usize = 48 << 20;
 
 /// The most sample points `spw eval` accepts. MATLAB's default is 101; far
 /// beyond it, the sampled centroid only approaches the exact one, which
@@ -86,8 +86,8 @@ impl FuzzyCache {
                  (0 gives the exact continuous result)"
             ));
         }
-        let resolution = Resolution::from_samples(samples as usize)
-            .map_err(|e| format!("\"samples\": {e}"))?;
+        let resolution =
+            Resolution::from_samples(samples as usize).map_err(|e| format!("\"samples\": {e}"))?;
         let (source, text) = match &fis {
             None => (Source::Default, None),
             Some(path) => {

@@ -25,7 +25,10 @@ fn json_error(e: &serde_json::Error) -> String {
     let suffix = format!(" at line {} column {}", e.line(), e.column());
     let what = text.strip_suffix(&suffix).unwrap_or(&text);
     if what.starts_with("duplicate key") {
-        format!("{what} at column {}: each key may appear once in an object", e.column())
+        format!(
+            "{what} at column {}: each key may appear once in an object",
+            e.column()
+        )
     } else {
         format!("not valid JSON: {what} at column {}", e.column())
     }
@@ -140,18 +143,21 @@ pub fn shorten_strings(v: Value) -> Value {
     match v {
         Value::String(s) if s.chars().count() > EXCERPT_CHARS => Value::String(excerpt(&s)),
         Value::Array(items) => Value::Array(items.into_iter().map(shorten_strings).collect()),
-        Value::Object(map) => Value::Object(
-            map.into_iter()
-                .map(|(k, v)| {
-                    let k = if k.chars().count() > EXCERPT_CHARS {
-                        excerpt(&k)
-                    } else {
-                        k
-                    };
-                    (k, shorten_strings(v))
-                })
-                .collect(),
-        ),
+        Value::Object(map) => Value::Object(shorten_map(map)),
         other => other,
     }
+}
+
+/// [`shorten_strings`] on each key and value of an object.
+pub fn shorten_map(map: Map<String, Value>) -> Map<String, Value> {
+    map.into_iter()
+        .map(|(k, v)| {
+            let k = if k.chars().count() > EXCERPT_CHARS {
+                excerpt(&k)
+            } else {
+                k
+            };
+            (k, shorten_strings(v))
+        })
+        .collect()
 }

@@ -1,7 +1,7 @@
 //! The kinematic ops of `spw eval`: `ik`, `fk`, `jacobian`.
 
-use serde_json::{Value, json};
 use crate::kinematics::{KinematicsData, KneeMode, forward_kinematics, inverse_kinematics};
+use serde_json::{Value, json};
 
 use super::request::{Request, mat3_json, vec3_json};
 

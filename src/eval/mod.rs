@@ -25,7 +25,7 @@ pub use request::Request;
 
 /// The longest request line read, in bytes. A request is a few hundred bytes;
 /// the bound keeps one line (and the JSON tree parsed from it) small.
-pub const MAX_LINE_BYTES: usize = 1 << 20;
+pub const MAX_LINE_BYTES: usize = 256 << 10;
 
 /// What ended a stream: the input could not be read, or the output not written.
 #[derive(Debug, thiserror::Error)]
@@ -45,6 +45,11 @@ pub struct Session {
 impl Session {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The compiled fuzzy systems kept between lines.
+    pub fn fuzzy_cache(&self) -> &FuzzyCache {
+        &self.fuzzy
     }
 
     /// The reply to one input line (its bytes without the newline), numbered
@@ -204,19 +209,22 @@ pub fn serve<R: BufRead, W: Write>(mut input: R, mut output: W) -> Result<(), St
     let mut session = Session::new();
     let mut buf = Vec::new();
     let mut number = 0u64;
-    while let Some(line) = read_line(&mut input, &mut buf, MAX_LINE_BYTES).map_err(StreamError::Input)? {
+    while let Some(line) =
+        read_line(&mut input, &mut buf, MAX_LINE_BYTES).map_err(StreamError::Input)?
+    {
         number += 1;
         let reply = match line {
             Line::Complete => session.reply(&buf, number),
             Line::TooLong(n) => Some(error_reply(
                 number,
-                &format!("the line holds {n} bytes, more than the {MAX_LINE_BYTES} a request may have; skipped"),
+                &format!(
+                    "the line holds {n} bytes, more than the {MAX_LINE_BYTES} a request may have; skipped"
+                ),
                 None,
             )),
         };
         let Some(reply) = reply else { continue };
-        serde_json::to_writer(&mut output, &reply)
-            .map_err(|e| StreamError::Output(e.into()))?;
+        serde_json::to_writer(&mut output, &reply).map_err(|e| StreamError::Output(e.into()))?;
         output
             .write_all(b"\n")
             .and_then(|()| output.flush())

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde_json::{Map, Value, json};
 
-use super::json::{excerpt, excerpt_value, shorten_strings};
+use super::json::{excerpt, excerpt_value, shorten_map};
 use crate::dynamics::ModelKind;
 use crate::{Mechanism, MechanismConfig};
 
@@ -83,8 +83,7 @@ impl Request {
     pub fn mechanism_config(&mut self) -> Result<MechanismConfig, String> {
         match self.map.remove("mechanism") {
             None => Ok(MechanismConfig::default()),
-            Some(v @ Value::Object(_)) => serde_json::from_value(shorten_strings(v))
-                .map_err(|e| format!("\"mechanism\": {e}")),
+            Some(Value::Object(map)) => mechanism_of(map),
             Some(other) => Err(format!(
                 "\"mechanism\" must be an object, got {}",
                 excerpt_value(&other)
@@ -118,6 +117,24 @@ impl Request {
         }
         Ok(())
     }
+}
+
+/// The mechanism configuration of a `"mechanism"` object; an error names the
+/// key at fault (serde's own message does not say which key held a bad value).
+fn mechanism_of(map: Map<String, Value>) -> Result<MechanismConfig, String> {
+    let map = shorten_map(map);
+    serde_json::from_value(Value::Object(map.clone())).map_err(|e| {
+        let culprit = map.iter().find(|(k, v)| {
+            let one = Map::from_iter([((*k).clone(), (*v).clone())]);
+            serde_json::from_value::<MechanismConfig>(Value::Object(one)).is_err()
+        });
+        match culprit {
+            Some((key, _)) if !e.to_string().contains("unknown field") => {
+                format!("\"mechanism\": {key}: {e}")
+            }
+            _ => format!("\"mechanism\": {e}"),
+        }
+    })
 }
 
 fn numbers_of(key: &str, v: &Value) -> Result<Vec<f64>, String> {

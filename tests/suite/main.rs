@@ -8,6 +8,7 @@
 mod cli;
 mod control;
 mod dynamics;
+mod eval;
 mod fuzzy;
 mod kinematics;
 mod regression;
