@@ -90,6 +90,42 @@ fn variants(base: &Scenario) -> Result<Vec<(&'static str, &'static str, Table, &
     ])
 }
 
+/// What makes the ideal computed torque depart from its error equation in
+/// this scenario (the footnote of compare.md): the hold, and whatever the
+/// full model does not know or the loop adds.
+fn departure_causes(base: &spw::scenario::Scenario) -> Vec<&'static str> {
+    let mut causes = Vec::new();
+    if base.sim.hold == spw::sim::Hold::ZeroOrder {
+        causes.push("the zero-order hold at the control rate");
+    }
+    let plant = &base.plant.overrides;
+    if plant.has_payload_keys() {
+        causes.push("the payload the model does not know");
+    }
+    let mut without_payload = plant.clone();
+    without_payload.payload_mass = None;
+    without_payload.payload_offset = None;
+    without_payload.payload_inertia = None;
+    if without_payload != spw::MechanismConfig::default()
+        || base.estimate.overrides != spw::MechanismConfig::default()
+    {
+        causes.push("the plant parameters the model gets wrong");
+    }
+    if base.plant.friction != spw::sim::plant::Friction::default() {
+        causes.push("friction");
+    }
+    if !base.plant.disturbance.is_zero() {
+        causes.push("the disturbance");
+    }
+    if base.sim.sensors != spw::sim::sensors::SensorConfig::default() {
+        causes.push("the sensors");
+    }
+    if causes.is_empty() {
+        causes.push("the integrator's truncation error");
+    }
+    causes
+}
+
 const METRICS: [&str; 11] = [
     "rms_task_error",
     "max_task_error",
@@ -187,7 +223,8 @@ pub fn compare(a: CompareArgs) -> Result<()> {
             md,
             "{label}: the joint error departs from the solution of e'' + K_D e' + K_P e = 0 (eq. 28) from its \
              initial condition by at most {deviation:.3e} rad, against an initial error of {largest:.3e} rad \
-             (what is left comes from the zero-order hold at the control rate)."
+             (what is left comes from {}).",
+            departure_causes(&base).join(", ")
         )?;
     }
     dir.write("compare.csv", &csv.into_inner()?)?;

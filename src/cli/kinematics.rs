@@ -1,17 +1,21 @@
 //! `spw ik`, `spw fk`, `spw workspace`, `spw trajectory`.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::fs::File;
+use std::io::{BufWriter, Write as _};
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use serde_json::json;
-use spw::kinematics::workspace::{WorkspaceGrid, sample_point, sample_workspace};
+use spw::kinematics::workspace::{
+    MAX_WORKSPACE_POINTS, WorkspaceGrid, WorkspaceSummary, sample_point,
+};
 use spw::kinematics::{
     KNEE_OUT, KneeMode, forward_kinematics, inverse_kinematics, singularity_measures,
 };
-use spw::report::output::atomic_write;
 use spw::trajectory::{PaperTrajectory, TaskTrajectory, task_to_joint};
 use spw::{Mechanism, MechanismConfig};
 
@@ -142,15 +146,20 @@ pub fn fk(a: FkArgs) -> Result<()> {
     };
     let pose = forward_kinematics(&mech, &q)?;
     let s = singularity_measures(&mech, &q)?;
+    let warnings = singularity_warnings(&s);
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let r = &pose.rotation;
     let p = pose.position;
     if a.common.json {
-        return emit(&format!(
-            "{}\n",
-            json!({"p": [p.x, p.y, p.z],
-                   "R": [[r[(0,0)], r[(0,1)], r[(0,2)]], [r[(1,0)], r[(1,1)], r[(1,2)]], [r[(2,0)], r[(2,1)], r[(2,2)]]],
-                   "cond_j": s.cond_j, "det_a": s.det_a, "b": [s.b.x, s.b.y, s.b.z]})
-        ));
+        let mut reply = json!({"p": [p.x, p.y, p.z],
+               "R": [[r[(0,0)], r[(0,1)], r[(0,2)]], [r[(1,0)], r[(1,1)], r[(1,2)]], [r[(2,0)], r[(2,1)], r[(2,2)]]],
+               "cond_j": s.cond_j, "det_a": s.det_a, "b": [s.b.x, s.b.y, s.b.z]});
+        if !warnings.is_empty() {
+            reply["warnings"] = json!(warnings);
+        }
+        return emit(&format!("{reply}\n"));
     }
     let mut out = String::new();
     if a.common.si {
@@ -191,6 +200,40 @@ pub fn fk(a: FkArgs) -> Result<()> {
     emit(&out)
 }
 
+/// How close to a singularity a configuration may come before `spw fk`
+/// warns (dimensionless measures; the kinematics refuses only below 1e-6).
+const WARN_SINGULARITY: f64 = 0.01;
+
+/// Warnings for a configuration near a serial (`B_ii = 0`) or parallel
+/// (`det A = 0`) singularity: forward kinematics still has an answer there,
+/// but the working mode and the velocity maps do not.
+fn singularity_warnings(s: &spw::kinematics::SingularityMeasures) -> Vec<String> {
+    let mut out = Vec::new();
+    let legs: Vec<String> = (0..3)
+        .filter(|&i| s.b_normalized[i].abs() < WARN_SINGULARITY)
+        .map(|i| (i + 1).to_string())
+        .collect();
+    if !legs.is_empty() {
+        out.push(format!(
+            "serial singularity: B_ii / (|p| l) = [{:.4}, {:.4}, {:.4}], within {WARN_SINGULARITY} of 0 \
+             for leg(s) {}: there the knee-out and knee-in branches meet (the working mode is \
+             undefined) and the leg's joint rate does not move the platform to first order",
+            s.b_normalized.x,
+            s.b_normalized.y,
+            s.b_normalized.z,
+            legs.join(", ")
+        ));
+    }
+    if s.det_a_normalized.abs() < WARN_SINGULARITY {
+        out.push(format!(
+            "parallel singularity: det A normalized = {:.4}, within {WARN_SINGULARITY} of 0: \
+             the platform can move with the joints locked",
+            s.det_a_normalized
+        ));
+    }
+    out
+}
+
 fn write_measures(out: &mut String, s: &spw::kinematics::SingularityMeasures) -> std::fmt::Result {
     writeln!(out, "cond J = {:.4}", s.cond_j)?;
     writeln!(
@@ -207,9 +250,9 @@ fn write_measures(out: &mut String, s: &spw::kinematics::SingularityMeasures) ->
 
 #[derive(Args)]
 pub struct WorkspaceArgs {
-    /// Grid points along each axis.
-    #[arg(long, default_value_t = 41, value_parser = clap::value_parser!(u32).range(2..=1000))]
-    points: u32,
+    /// Grid points along each axis (the grid has this number cubed, at most 1e8).
+    #[arg(long, default_value_t = 41, value_parser = clap::value_parser!(u64).range(2..))]
+    points: u64,
     /// Condition number of J above which a point counts as near-singular in the summary.
     #[arg(long, default_value_t = 100.0)]
     cond_limit: f64,
@@ -227,44 +270,32 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
         "--cond-limit must be a finite number above 1, got {}",
         a.cond_limit
     );
+    // The size first, before anything is read, allocated or written.
+    let n = a.points;
+    let total = n
+        .checked_pow(3)
+        .filter(|&t| t <= MAX_WORKSPACE_POINTS as u64);
+    let Some(total) = total else {
+        let most = (MAX_WORKSPACE_POINTS as f64).cbrt().floor() as u64;
+        anyhow::bail!(
+            "--points {n} asks for {n}^3 = {:.3e} grid points (about {:.0} GB of CSV); \
+             at most {MAX_WORKSPACE_POINTS} ({most}^3): use --points {most} or fewer",
+            (n as f64).powi(3),
+            (n as f64).powi(3) * 75e-9,
+        );
+    };
     let mech = load_mechanism(a.mechanism.as_deref())?;
-    let n = a.points as usize;
+    let n = n as usize;
     let grid = WorkspaceGrid::enclosing(&mech, [n, n, n]);
-    let samples = sample_workspace(&mech, &grid);
-    let mut csv = String::from("x,y,z,reachable,cond_j,det_a\n");
-    for s in &samples {
-        writeln!(
-            csv,
-            "{},{},{},{},{},{}",
-            s.point.x, s.point.y, s.point.z, s.reachable as u8, s.cond_j, s.det_a
-        )?;
-    }
-    atomic_write(&a.out, csv.as_bytes())?;
-    let h = grid.spacing();
-    let cell = h.x * h.y * h.z;
-    let reachable: Vec<_> = samples.iter().filter(|s| s.reachable).collect();
-    let well: Vec<_> = reachable
-        .iter()
-        .filter(|s| s.cond_j <= a.cond_limit)
-        .collect();
-    let (cmin, cmax) = reachable
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
-            (lo.min(s.cond_j), hi.max(s.cond_j))
-        });
-    // The paper's trajectory against the sampled boundary: the nearest grid
-    // point that is unreachable or worse conditioned than the limit.
-    let bad: Vec<Vector3<f64>> = samples
-        .iter()
-        .filter(|s| !s.reachable || s.cond_j > a.cond_limit)
-        .map(|s| s.point)
-        .collect();
+
+    // The paper's trajectory, checked and sampled first: the summary measures
+    // how close the grid's bad points come to it.
     let traj = PaperTrajectory::default();
-    let mut nearest = f64::INFINITY;
     let mut worst_cond = 0.0f64;
     let mut min_det = f64::INFINITY;
     let mut min_b = f64::INFINITY;
     let steps = 500;
+    let mut path = Vec::with_capacity(steps + 1);
     for k in 0..=steps {
         let t = traj.duration() * k as f64 / steps as f64;
         let p = traj.task_point(t).p;
@@ -278,10 +309,38 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
         worst_cond = worst_cond.max(m.cond_j);
         min_det = min_det.min(m.det_a_normalized.abs());
         min_b = min_b.min(m.b_normalized.min());
-        for b in &bad {
-            nearest = nearest.min((b - p).norm());
-        }
+        path.push(p);
     }
+
+    // The grid, streamed to the CSV and into the summary, one sample at a time.
+    let mut summary = WorkspaceSummary::new(a.cond_limit, path);
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "   workspace [{bar:40}] {percent:>3}% {human_pos}/{human_len} points (eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    write_file_atomically(&a.out, |w| {
+        w.write_all(b"x,y,z,reachable,cond_j,det_a\n")?;
+        for (index, s) in grid.samples(&mech).enumerate() {
+            writeln!(
+                w,
+                "{},{},{},{},{},{}",
+                s.point.x, s.point.y, s.point.z, s.reachable as u8, s.cond_j, s.det_a
+            )?;
+            summary.add(&s);
+            if index % 4096 == 0 {
+                bar.set_position(index as u64);
+            }
+        }
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+
+    let h = grid.spacing();
+    let cell = h.x * h.y * h.z;
     let mut out = String::new();
     writeln!(
         out,
@@ -301,20 +360,21 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
     writeln!(
         out,
         "reachable points: {} of {} -> volume {:.1} cm^3",
-        reachable.len(),
-        samples.len(),
-        reachable.len() as f64 * cell * 1e6
+        summary.reachable,
+        summary.samples,
+        summary.reachable as f64 * cell * 1e6
     )?;
     writeln!(
         out,
         "  of which cond J <= {}: {} -> volume {:.1} cm^3",
         a.cond_limit,
-        well.len(),
-        well.len() as f64 * cell * 1e6
+        summary.well_conditioned,
+        summary.well_conditioned as f64 * cell * 1e6
     )?;
     writeln!(
         out,
-        "cond J over reachable points: min {cmin:.4}, max {cmax:.4e}"
+        "cond J over reachable points: min {:.4}, max {:.4e}",
+        summary.cond_min, summary.cond_max
     )?;
     writeln!(out, "paper's trajectory (0 <= t <= 5 s, 501 samples):")?;
     writeln!(
@@ -325,10 +385,48 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
         out,
         "  distance to the nearest grid point unreachable or with cond J > {}: {:.2} mm",
         a.cond_limit,
-        nearest * 1e3
+        summary.nearest_bad * 1e3
     )?;
     writeln!(out, "wrote {}", a.out.display())?;
     emit(&out)
+}
+
+/// Writes a file through `write` into a temporary file beside `path`, then
+/// renames it into place: whole or not at all (removed on any error).
+fn write_file_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating folder {}", dir.display()))?;
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} does not end in a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> Result<()> {
+        let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut w = BufWriter::with_capacity(1 << 16, file);
+        write(&mut w).with_context(|| format!("writing {}", tmp.display()))?;
+        let file = w
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("writing {}", tmp.display()))?;
+        file.sync_all()
+            .with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 #[derive(Args)]

@@ -26,7 +26,8 @@ const COLUMNS: [&str; 4] = ["t", "q1", "q2", "q3"];
 /// The file format: a header naming the columns `t`, `q1`, `q2`, `q3` (in any
 /// order, no others; surrounding spaces ignored), then one row per sample:
 /// time in s, strictly increasing from exactly 0, and the joint angles
-/// `alpha_i` in rad; at least [`MIN_ROWS`] rows; lines starting with `#` are
+/// `alpha_i` in rad (a value beyond a full turn, `2 pi`, is taken for
+/// degrees and refused with that hint); at least [`MIN_ROWS`] rows; lines starting with `#` are
 /// comments. A bad file is an error naming the file, the line and what is wrong.
 ///
 /// Before `t = 0` the reference rests at the first sample and after the last
@@ -113,6 +114,19 @@ impl JointCsv {
                     return Err(fail(line, format!("`{name}` = `{text}` is not finite")));
                 }
                 row[c] = v;
+            }
+            // A master-link angle beyond a full turn is a unit slip: the
+            // samples are degrees (they would otherwise fail later as a
+            // singularity or an unreachable pose, with no word of units).
+            if let Some(c) = (1..4).find(|&c| row[c].abs() > std::f64::consts::TAU) {
+                return Err(fail(
+                    line,
+                    format!(
+                        "`{}` = {} rad is more than a full turn: the angles of a joint trajectory \
+                         are in radians and these look like degrees (convert them: q * pi / 180)",
+                        COLUMNS[c], row[c]
+                    ),
+                ));
             }
             let t = row[0];
             match times.last() {

@@ -452,7 +452,14 @@ fn workspace_refuses_bad_options_and_writes_nothing() {
         e.contains("--cond-limit must be a finite number above 1"),
         "{e}"
     );
-    for points in ["1", "1001", "-3", "many"] {
+    // too fine a grid is refused before anything is written (see also
+    // regression::workspace)
+    let e = fails(&["workspace", "--points=465", "--out", out]);
+    assert!(
+        e.contains("--points 465 asks for 465^3 = 1.006e8 grid points"),
+        "{e}"
+    );
+    for points in ["1", "-3", "many"] {
         let o = spw(&["workspace", &format!("--points={points}"), "--out", out]);
         assert_eq!(o.status.code(), Some(2), "{points}");
     }

@@ -3,4 +3,7 @@
 //! area of `src/`; a new regression test goes into the file of its area.
 
 mod eval;
+mod kinematics;
 mod scenario;
+mod trajectory;
+mod workspace;
