@@ -178,7 +178,10 @@ proptest! {
         let Ok(text) = std::str::from_utf8(&bytes) else { return Ok(()) };
         let dir = Path::new(ROOT).join("studies");
         match timed("study", || Study::from_toml_str(text, &dir, Some("fuzz"))) {
-            Err(e) => prop_assert!(!format!("{e:#}").trim().is_empty()),
+            Err(e) => {
+                let message = format!("{e:#}");
+                prop_assert!(!message.trim().is_empty());
+            }
             Ok(s) => {
                 let n = timed("count", || s.run_count());
                 if n > 0 {
