@@ -456,7 +456,7 @@ fn workspace_refuses_bad_options_and_writes_nothing() {
     // regression::workspace)
     let e = fails(&["workspace", "--points=465", "--out", out]);
     assert!(
-        e.contains("--points 465 asks for 465^3 = 1.006e8 grid points"),
+        e.contains("--points 465 asks for 465^3 = 1.005e8 grid points"),
         "{e}"
     );
     for points in ["1", "-3", "many"] {
