@@ -7,7 +7,7 @@
 //! Memory stays bounded whatever the input: a line is read up to
 //! [`MAX_LINE_BYTES`] (the rest of a longer one is skipped unread into
 //! memory), and compiled fuzzy systems are kept in a small cache bounded in
-//! entries and bytes ([`fuzzy`]).
+//! entries and bytes ([`FuzzyCache`]).
 
 mod dynamics;
 mod fuzzy;
