@@ -5,5 +5,6 @@
 mod eval;
 mod kinematics;
 mod scenario;
+mod sim;
 mod trajectory;
 mod workspace;
