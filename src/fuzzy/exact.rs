@@ -159,6 +159,7 @@ pub(crate) struct ExactScratch {
     terms: Vec<CellTerm>,
     cuts: Vec<f64>,
     polys: Vec<Poly>,
+    fns: Vec<Stretch>,
     cross: Vec<f64>,
 }
 
@@ -171,7 +172,8 @@ impl ExactScratch {
             terms: Vec::with_capacity(n),
             cuts: Vec::with_capacity(2 * n + 2),
             polys: Vec::with_capacity(n),
-            cross: Vec::with_capacity(n * n + 2),
+            fns: Vec::with_capacity(n),
+            cross: Vec::with_capacity(n * n * MAX_PAIR_CROSSINGS / 2 + n * n + 2),
         }
     }
 }
@@ -289,7 +291,6 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
         if out.agg == AggMethod::Max {
             prune(&mut s.terms);
         }
-        let all_poly = s.terms.iter().all(|t| t.poly.is_some());
         // Where the terms cross their levels (implication min): after these
         // cuts each term is one polynomial, or one smooth piece, per stretch.
         s.cuts.clear();
@@ -321,39 +322,260 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
             if b <= a {
                 continue;
             }
-            if !all_poly || (out.agg == AggMethod::Probor && s.terms.len() > 1) {
-                let terms: &[CellTerm] = &s.terms;
-                let f = |x: f64| {
-                    let mut acc = 0.0;
-                    for t in terms {
-                        let m = out.slots[t.slot as usize].membership(x);
-                        acc = out.agg.apply(acc, out.imp.apply(t.level, m));
-                    }
-                    acc
-                };
-                visit.smooth(a, b, &f);
-                continue;
-            }
-            // Every term is one polynomial on [a, b].
+            // On [a, b] every rule output is one function: a clipped term is
+            // the constant level (curved or not), the others their piece.
             let m = 0.5 * (a + b);
-            s.polys.clear();
+            s.fns.clear();
             for t in s.terms.iter() {
-                if let Some(p) = &t.poly {
-                    s.polys
-                        .push(t.output_poly(p, p.eval(m) >= t.level, out.imp));
-                }
+                let slot = &out.slots[t.slot as usize];
+                s.fns.push(match (&t.poly, out.imp) {
+                    (Some(p), imp) => Stretch::Poly(t.output_poly(p, p.eval(m) >= t.level, imp)),
+                    (None, ImpMethod::Min) if slot.membership(m) >= t.level => {
+                        Stretch::Poly(Poly::constant(t.level))
+                    }
+                    (None, ImpMethod::Min) => Stretch::Smooth {
+                        slot: t.slot,
+                        scale: 1.0,
+                    },
+                    (None, ImpMethod::Prod) => Stretch::Smooth {
+                        slot: t.slot,
+                        scale: t.level,
+                    },
+                });
             }
+            let all_poly = s.fns.iter().all(|f| matches!(f, Stretch::Poly(_)));
             match out.agg {
-                AggMethod::Sum | AggMethod::Probor => {
-                    let mut q = s.polys[0].shifted(a);
-                    for p in &s.polys[1..] {
-                        q = q.plus(p);
+                AggMethod::Max if all_poly => {
+                    s.polys.clear();
+                    for f in s.fns.iter() {
+                        if let Stretch::Poly(p) = f {
+                            s.polys.push(*p);
+                        }
+                    }
+                    envelope(&s.polys, &mut s.cross, a, b, visit);
+                }
+                AggMethod::Max => mixed_envelope(&s.fns, out.slots, &mut s.cross, a, b, visit),
+                AggMethod::Sum if all_poly => {
+                    let mut q = Poly::constant(0.0).shifted(a);
+                    for f in s.fns.iter() {
+                        if let Stretch::Poly(p) = f {
+                            q = q.plus(p);
+                        }
                     }
                     visit.poly(a, b, &q);
                 }
-                AggMethod::Max => envelope(&s.polys, &mut s.cross, a, b, visit),
+                AggMethod::Probor if all_poly && s.fns.len() == 1 => {
+                    if let Stretch::Poly(p) = &s.fns[0] {
+                        visit.poly(a, b, p);
+                    }
+                }
+                // A sum or probor of smooth functions is smooth on [a, b].
+                AggMethod::Sum | AggMethod::Probor => {
+                    let terms: &[CellTerm] = &s.terms;
+                    let f = |x: f64| {
+                        let mut acc = 0.0;
+                        for t in terms {
+                            let m = out.slots[t.slot as usize].membership(x);
+                            acc = out.agg.apply(acc, out.imp.apply(t.level, m));
+                        }
+                        acc
+                    };
+                    visit.smooth(a, b, &f);
+                }
             }
         }
+    }
+}
+
+/// A rule output on a stretch where it is one function: a polynomial
+/// (constants included), or `scale` times a smooth monotone membership.
+#[derive(Clone, Copy, Debug)]
+enum Stretch {
+    Poly(Poly),
+    Smooth { slot: u32, scale: f64 },
+}
+
+impl Stretch {
+    #[inline]
+    fn eval(&self, slots: &[SlotShape], x: f64) -> f64 {
+        match self {
+            Stretch::Poly(p) => p.eval(x),
+            Stretch::Smooth { slot, scale } => scale * slots[*slot as usize].membership(x),
+        }
+    }
+
+    /// The lowest and highest value on `[p, q]`, given the end values.
+    #[inline]
+    fn bounds(&self, p: f64, q: f64, fp: f64, fq: f64) -> (f64, f64) {
+        match self {
+            Stretch::Poly(poly) => poly.range_on(p, q),
+            // Smooth pieces are monotone within a cell.
+            Stretch::Smooth { .. } => (fp.min(fq), fp.max(fq)),
+        }
+    }
+
+    /// Whether it is monotone on `[p, q]` (a smooth piece always is).
+    #[inline]
+    fn monotone_on(&self, p: f64, q: f64) -> bool {
+        match self {
+            Stretch::Poly(poly) => poly.is_monotone_on(p, q),
+            Stretch::Smooth { .. } => true,
+        }
+    }
+}
+
+/// The most crossings one pair of functions may report on one stretch.
+const MAX_PAIR_CROSSINGS: usize = 8;
+/// Function evaluations allowed to separate one pair on one stretch.
+const PAIR_BUDGET: u32 = 400;
+
+/// The upper envelope of rule outputs on `[a, b]` when some are smooth:
+/// every crossing of every pair is located (rigorously excluded where their
+/// ranges separate, bisected where they cross), so that each piece between
+/// crossings is one function, integrated in closed form or by quadrature of
+/// a smooth function.
+fn mixed_envelope<V: Visitor>(
+    fns: &[Stretch],
+    slots: &[SlotShape],
+    cross: &mut Vec<f64>,
+    a: f64,
+    b: f64,
+    visit: &mut V,
+) {
+    cross.clear();
+    for (i, f) in fns.iter().enumerate() {
+        for g in &fns[i + 1..] {
+            pair_crossings(f, g, slots, a, b, cross);
+        }
+    }
+    cross.sort_unstable_by(f64::total_cmp);
+    let mut x0 = a;
+    for i in 0..=cross.len() {
+        let x1 = if i < cross.len() { cross[i] } else { b };
+        if x1 > x0 {
+            let m = 0.5 * (x0 + x1);
+            let mut top = &fns[0];
+            let mut top_v = top.eval(slots, m);
+            for f in &fns[1..] {
+                let v = f.eval(slots, m);
+                if v > top_v {
+                    top = f;
+                    top_v = v;
+                }
+            }
+            match top {
+                Stretch::Poly(p) => visit.poly(x0, x1, p),
+                Stretch::Smooth { slot, scale } => {
+                    let shape = &slots[*slot as usize];
+                    let scale = *scale;
+                    visit.smooth(x0, x1, &|x| scale * shape.membership(x));
+                }
+            }
+            x0 = x1;
+        }
+    }
+}
+
+/// Pushes onto `out` (within its capacity) the points of `(a, b)` where `f`
+/// and `g` cross.
+fn pair_crossings(
+    f: &Stretch,
+    g: &Stretch,
+    slots: &[SlotShape],
+    a: f64,
+    b: f64,
+    out: &mut Vec<f64>,
+) {
+    if let (Stretch::Poly(p), Stretch::Poly(q)) = (f, g) {
+        for &x in p.crossings(q, a, b).as_slice() {
+            if out.len() < out.capacity() {
+                out.push(x);
+            }
+        }
+        return;
+    }
+    let mut pair = Pair {
+        f,
+        g,
+        slots,
+        budget: PAIR_BUDGET,
+        found: 0,
+    };
+    let (fa, fb, ga, gb) = (f.eval(slots, a), f.eval(slots, b), g.eval(slots, a), g.eval(slots, b));
+    pair.isolate(a, b, [fa, fb, ga, gb], 60, out);
+}
+
+struct Pair<'a> {
+    f: &'a Stretch,
+    g: &'a Stretch,
+    slots: &'a [SlotShape],
+    budget: u32,
+    found: usize,
+}
+
+impl Pair<'_> {
+    fn push(&mut self, x: f64, out: &mut Vec<f64>) {
+        if self.found < MAX_PAIR_CROSSINGS && out.len() < out.capacity() {
+            out.push(x);
+            self.found += 1;
+        }
+    }
+
+    /// `v = [f(p), f(q), g(p), g(q)]`.
+    fn isolate(&mut self, p: f64, q: f64, v: [f64; 4], depth: u32, out: &mut Vec<f64>) {
+        let [fp, fq, gp, gq] = v;
+        let (flo, fhi) = self.f.bounds(p, q, fp, fq);
+        let (glo, ghi) = self.g.bounds(p, q, gp, gq);
+        if fhi <= glo || ghi <= flo {
+            return; // one stays above the other (touching at most)
+        }
+        let (dp, dq) = (fp - gp, fq - gq);
+        let changes = (dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0);
+        let m = 0.5 * (p + q);
+        if depth == 0 || m <= p || m >= q || self.budget == 0 {
+            if changes {
+                self.push(m, out);
+            }
+            return;
+        }
+        // Moving in opposite directions (or one flat), f - g is monotone:
+        // at most one crossing, found by bisection.
+        let f_up = fq >= fp;
+        let g_up = gq >= gp;
+        if self.f.monotone_on(p, q)
+            && self.g.monotone_on(p, q)
+            && (f_up != g_up || fp == fq || gp == gq)
+        {
+            if changes {
+                let x = self.bisect(p, q, dp < 0.0);
+                self.push(x, out);
+            }
+            return;
+        }
+        self.budget -= 1;
+        let (fm, gm) = (self.f.eval(self.slots, m), self.g.eval(self.slots, m));
+        if dp == 0.0 && dq == 0.0 && fm == gm {
+            return; // the same function here
+        }
+        self.isolate(p, m, [fp, fm, gp, gm], depth - 1, out);
+        self.isolate(m, q, [fm, fq, gm, gq], depth - 1, out);
+    }
+
+    /// The sign change of `f - g` in `(p, q)` (`negative_at_p`: `f < g` at `p`).
+    fn bisect(&self, mut p: f64, mut q: f64, negative_at_p: bool) -> f64 {
+        for _ in 0..200 {
+            let m = 0.5 * (p + q);
+            if m <= p || m >= q {
+                break;
+            }
+            let d = self.f.eval(self.slots, m) - self.g.eval(self.slots, m);
+            if (d < 0.0) == negative_at_p && d != 0.0 {
+                p = m;
+            } else {
+                q = m;
+            }
+        }
+        0.5 * (p + q)
     }
 }
 
@@ -618,3 +840,4 @@ impl Visitor for MaxSet {
         }
     }
 }
+

@@ -176,6 +176,16 @@ impl Poly {
         (lo, hi)
     }
 
+    /// Whether `p` has no turning point strictly inside `(u, v)`.
+    #[inline]
+    pub fn is_monotone_on(&self, u: f64, v: f64) -> bool {
+        if self.c2 == 0.0 {
+            return true;
+        }
+        let xv = self.x0 - self.c1 / (2.0 * self.c2);
+        !(xv > u && xv < v)
+    }
+
     /// The largest value of `p` on `[u, v]` and where it is reached (the leftmost such point).
     pub fn max_on(&self, u: f64, v: f64) -> (f64, f64) {
         let mut best = (self.eval(u), u);
