@@ -188,7 +188,7 @@ pub fn save_figures(
 }
 
 /// A variable name as a file-name fragment.
-fn sanitize(name: &str) -> String {
+pub(crate) fn sanitize(name: &str) -> String {
     name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' {

@@ -92,14 +92,38 @@ impl Section {
     }
 }
 
+/// A line without its trailing comment: from the first `%` or `#` outside
+/// single quotes (fis.c cuts a line at `%`, fuzzylite at `#`; quotes keep
+/// names such as `'50% load'` whole).
+fn strip_comment(line: &str) -> &str {
+    let mut quoted = false;
+    for (i, c) in line.char_indices() {
+        match c {
+            '\'' => quoted = !quoted,
+            '%' | '#' if !quoted => return &line[..i],
+            _ => {}
+        }
+    }
+    line
+}
+
 fn split_sections(text: &str) -> Result<Vec<Section>, FisError> {
     let text = text.replace("\r\n", "\n").replace('\r', "\n");
     let mut sections: Vec<Section> = Vec::new();
+    // readfis.m skips every line before the one holding [System].
+    let mut seen_system = false;
     for (i, raw) in text.split('\n').enumerate() {
         let line = i + 1;
-        let t = raw.trim();
-        if t.is_empty() || t.starts_with('%') {
+        let t = strip_comment(raw.trim_start_matches('\u{feff}')).trim();
+        if t.is_empty() {
             continue;
+        }
+        if !seen_system {
+            if t.eq_ignore_ascii_case("[System]") {
+                seen_system = true;
+            } else {
+                continue;
+            }
         }
         if t.starts_with('[') {
             if !t.ends_with(']') {
@@ -127,10 +151,7 @@ fn split_sections(text: &str) -> Result<Vec<Section>, FisError> {
             continue;
         }
         let Some(current) = sections.last_mut() else {
-            return err(
-                line,
-                format!("expected the [System] section header, got '{t}'"),
-            );
+            unreachable!("lines before [System] are skipped");
         };
         if current.name.eq_ignore_ascii_case("Rules") {
             current.raw.push((t.to_string(), line));
@@ -218,13 +239,17 @@ fn vector(s: &str, line: usize, what: &str) -> Result<Vec<f64>, FisError> {
         .collect()
 }
 
+/// A method key; when it is missing, `default` (readfis.m's defaults).
 fn method<T>(
     sys: &Section,
     key: &str,
     parse: impl Fn(&str) -> Option<T>,
     known: &str,
+    default: T,
 ) -> Result<(T, usize), FisError> {
-    let e = sys.require(key)?;
+    let Some(e) = sys.get(key) else {
+        return Ok((default, sys.line));
+    };
     let name = quoted(e)?;
     match parse(&name) {
         Some(m) => Ok((m, e.line)),
@@ -278,6 +303,7 @@ fn variable(
     side: &str,
     kind: FisKind,
     num_inputs: usize,
+    warnings: &mut Vec<FisWarning>,
 ) -> Result<Variable, FisError> {
     for e in &sec.entries {
         let k = e.key.to_ascii_lowercase();
@@ -294,7 +320,18 @@ fn variable(
     let name = quoted(sec.require("Name")?)?;
     let range_e = sec.require("Range")?;
     let range = vector(&range_e.value, range_e.line, "Range")?;
-    if range.len() != 2 || range[0] >= range[1] || !(range[1] - range[0]).is_finite() {
+    let sugeno_output = side == "output" && kind == FisKind::Sugeno;
+    if range.len() == 2 && range[0] == range[1] && sugeno_output {
+        // MATLAB's juggler.fis: a Sugeno output's range is not used by its
+        // defuzzification (only when no rule fires: the middle).
+        warnings.push(FisWarning {
+            line: range_e.line,
+            message: format!(
+                "Range of [{}] is empty ({}); a Sugeno output does not use it (an output no rule fires is {})",
+                sec.name, range_e.value, range[0]
+            ),
+        });
+    } else if range.len() != 2 || range[0] >= range[1] || !(range[1] - range[0]).is_finite() {
         return err(
             range_e.line,
             format!(
@@ -450,8 +487,30 @@ fn rule_line(text: &str, line: usize, n: usize, sys: &FuzzySystem) -> Result<Rul
     Ok(rule)
 }
 
-/// Parses the text of a MATLAB `.fis` file.
+/// Something a `.fis` file holds that MATLAB accepts but that is worth
+/// saying (a Sugeno output with an empty range), with its line.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FisWarning {
+    pub line: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for FisWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "line {}: {}", self.line, self.message)
+    }
+}
+
+/// Parses the text of a MATLAB `.fis` file (warnings dropped: see
+/// [`read_fis_with_warnings`]).
 pub fn read_fis(text: &str) -> Result<FuzzySystem, FisError> {
+    read_fis_with_warnings(text).map(|(s, _)| s)
+}
+
+/// Parses the text of a MATLAB `.fis` file, with what it accepted but
+/// warns about.
+pub fn read_fis_with_warnings(text: &str) -> Result<(FuzzySystem, Vec<FisWarning>), FisError> {
+    let mut warnings = Vec::new();
     let sections = split_sections(text)?;
     let Some(sys) = sections
         .iter()
@@ -488,16 +547,23 @@ pub fn read_fis(text: &str) -> Result<FuzzySystem, FisError> {
         Some(e) => quoted(e)?,
         None => String::new(),
     };
-    let (kind, _) = method(sys, "Type", FisKind::from_matlab, FisKind::known())?;
-    let (and_method, _) = method(sys, "AndMethod", AndMethod::from_matlab, AndMethod::known())?;
-    let (or_method, _) = method(sys, "OrMethod", OrMethod::from_matlab, OrMethod::known())?;
-    let (imp_method, _) = method(sys, "ImpMethod", ImpMethod::from_matlab, ImpMethod::known())?;
-    let (agg_method, _) = method(sys, "AggMethod", AggMethod::from_matlab, AggMethod::known())?;
+    // Missing methods take readfis.m's defaults (mamdani, min, max, min, max,
+    // centroid; a Sugeno system's is wtaver, the only one readfis would not
+    // make it fail on).
+    let (kind, _) = method(sys, "Type", FisKind::from_matlab, FisKind::known(), FisKind::Mamdani)?;
+    let (and_method, _) = method(sys, "AndMethod", AndMethod::from_matlab, AndMethod::known(), AndMethod::Min)?;
+    let (or_method, _) = method(sys, "OrMethod", OrMethod::from_matlab, OrMethod::known(), OrMethod::Max)?;
+    let (imp_method, _) = method(sys, "ImpMethod", ImpMethod::from_matlab, ImpMethod::known(), ImpMethod::Min)?;
+    let (agg_method, _) = method(sys, "AggMethod", AggMethod::from_matlab, AggMethod::known(), AggMethod::Max)?;
     let (defuzz_method, defuzz_line) = method(
         sys,
         "DefuzzMethod",
         DefuzzMethod::from_matlab,
         DefuzzMethod::known(),
+        match kind {
+            FisKind::Mamdani => DefuzzMethod::Centroid,
+            FisKind::Sugeno => DefuzzMethod::Wtaver,
+        },
     )?;
     if defuzz_method.is_mamdani() != (kind == FisKind::Mamdani) {
         return err(
@@ -511,8 +577,11 @@ pub fn read_fis(text: &str) -> Result<FuzzySystem, FisError> {
     }
     let ni_e = sys.require("NumInputs")?;
     let no_e = sys.require("NumOutputs")?;
-    let nr_e = sys.require("NumRules")?;
-    let (ni, no, nr) = (count(ni_e)?, count(no_e)?, count(nr_e)?);
+    // NumRules is optional (readfis.m reads rules to the end of the file);
+    // when given it must match.
+    let nr_e = sys.get("NumRules");
+    let (ni, no) = (count(ni_e)?, count(no_e)?);
+    let nr = nr_e.map(count).transpose()?;
     if ni == 0 || no == 0 {
         return err(
             if ni == 0 { ni_e.line } else { no_e.line },
@@ -574,11 +643,11 @@ pub fn read_fis(text: &str) -> Result<FuzzySystem, FisError> {
     };
     let mut inputs = Vec::new();
     for k in 1..=ni {
-        inputs.push(variable(find("Input", k, ni_e)?, "input", kind, ni)?);
+        inputs.push(variable(find("Input", k, ni_e)?, "input", kind, ni, &mut warnings)?);
     }
     let mut outputs = Vec::new();
     for k in 1..=no {
-        outputs.push(variable(find("Output", k, no_e)?, "output", kind, ni)?);
+        outputs.push(variable(find("Output", k, no_e)?, "output", kind, ni, &mut warnings)?);
     }
     let mut system = FuzzySystem {
         name,
@@ -596,7 +665,9 @@ pub fn read_fis(text: &str) -> Result<FuzzySystem, FisError> {
         .iter()
         .find(|s| s.name.eq_ignore_ascii_case("Rules"));
     let raw: &[(String, usize)] = rules_sec.map_or(&[], |s| &s.raw);
-    if raw.len() != nr {
+    if let (Some(nr), Some(nr_e)) = (nr, nr_e)
+        && raw.len() != nr
+    {
         return err(
             nr_e.line,
             match rules_sec {
@@ -617,7 +688,7 @@ pub fn read_fis(text: &str) -> Result<FuzzySystem, FisError> {
         line: 0,
         message: e.to_string(),
     })?;
-    Ok(system)
+    Ok((system, warnings))
 }
 
 /// A number as MATLAB reads it back to the same double: the shortest
@@ -694,9 +765,14 @@ pub fn write_fis(system: &FuzzySystem) -> String {
 
 /// Reads and parses a `.fis` file; the error names the file and the line.
 pub fn load_fis(path: &Path) -> Result<FuzzySystem> {
+    load_fis_with_warnings(path).map(|(s, _)| s)
+}
+
+/// [`load_fis`], with the warnings of [`read_fis_with_warnings`].
+pub fn load_fis_with_warnings(path: &Path) -> Result<(FuzzySystem, Vec<FisWarning>)> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::Input(format!("reading {}: {e}", path.display())))?;
-    read_fis(&text).map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+    read_fis_with_warnings(&text).map_err(|e| Error::Input(format!("{}: {e}", path.display())))
 }
 
 /// Writes `system` as a `.fis` file, whole or not at all.

@@ -99,6 +99,57 @@ fn smf(a: f64, b: f64, x: f64) -> f64 {
     }
 }
 
+/// The derivative of `smf [a b]` (`a < b`).
+fn smf_slope(a: f64, b: f64, x: f64) -> f64 {
+    let k = 4.0 / ((b - a) * (b - a));
+    if x <= a || x >= b {
+        0.0
+    } else if x <= (a + b) / 2.0 {
+        k * (x - a)
+    } else {
+        k * (b - x)
+    }
+}
+
+/// The derivative of `zmf [a b]` (`a < b`).
+fn zmf_slope(a: f64, b: f64, x: f64) -> f64 {
+    -smf_slope(a, b, x)
+}
+
+/// Sign changes of `d` on `(lo, hi)`, by a 256-step scan refined by
+/// bisection, written into `out` (at most its length).
+fn roots_on(d: impl Fn(f64) -> f64, lo: f64, hi: f64, out: &mut [f64]) {
+    const STEPS: usize = 256;
+    let mut found = 0;
+    let mut x0 = lo;
+    let mut d0 = d(lo);
+    for i in 1..=STEPS {
+        let x1 = lo + (hi - lo) * (i as f64) / (STEPS as f64);
+        let d1 = d(x1);
+        if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) && found < out.len() {
+            let (mut u, mut v) = (x0, x1);
+            for _ in 0..200 {
+                let m = 0.5 * (u + v);
+                if m <= u || m >= v {
+                    break;
+                }
+                if (d(m) < 0.0) == (d0 < 0.0) {
+                    u = m;
+                } else {
+                    v = m;
+                }
+            }
+            out[found] = 0.5 * (u + v);
+            found += 1;
+        } else if d1 == 0.0 && x1 < hi && found < out.len() {
+            out[found] = x1;
+            found += 1;
+        }
+        x0 = x1;
+        d0 = d1;
+    }
+}
+
 /// The polynomial piece of `zmf [a b]` around `m` (not at a break point).
 fn zmf_piece(a: f64, b: f64, m: f64) -> Poly {
     if a >= b {
@@ -484,7 +535,17 @@ impl Shape {
                     pts[4] = c;
                     pts[5] = d;
                 }
-                Breaks::from_slice(&pts)
+                let mut all = [f64::NAN; 8];
+                all[..6].copy_from_slice(&pts);
+                let (lo, hi) = (a.max(c), b.min(d));
+                if a < b && c < d && lo < hi {
+                    // Where the rising and the falling shoulder overlap their
+                    // product can turn: locate its extrema so that every
+                    // piece stays monotone.
+                    let slope = |x: f64| smf(a, b, x) * zmf_slope(c, d, x) + smf_slope(a, b, x) * zmf(c, d, x);
+                    roots_on(slope, lo, hi, &mut all[6..]);
+                }
+                Breaks::from_slice(&all)
             }
         }
     }
@@ -723,6 +784,8 @@ mod tests {
             s("dsigmf", &[5.0, -1.0, 2.0, 1.5]),
             s("dsigmf", &[5.0, -1.0, -2.0, 1.5]),
             s("psigmf", &[2.0, -1.0, -5.0, 1.5]),
+            s("pimf", &[-3.0, 1.0, -1.0, 3.0]),
+            s("pimf", &[-3.0, 2.5, -2.0, 0.5]),
         ];
         for sh in shapes {
             let b = sh.breaks();

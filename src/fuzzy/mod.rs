@@ -21,15 +21,22 @@ mod fis;
 mod membership;
 mod poly;
 mod quadrature;
+mod rule_view;
 mod self_tuning;
 mod system;
+mod viewers;
 
 pub use defuzz::{defuzz_sampled, linspace_into};
 pub use engine::{CompiledSystem, MATLAB_SAMPLES, MAX_SAMPLES, Resolution, Workspace};
 pub use figures::{control_surface, membership_curves, save_figures};
-pub use fis::{FisError, load_fis, read_fis, save_fis, write_fis};
+pub use fis::{
+    FisError, FisWarning, load_fis, load_fis_with_warnings, read_fis, read_fis_with_warnings,
+    save_fis, write_fis,
+};
 pub use membership::{MembershipFunction, SHAPE_NAMES, Shape};
+pub use rule_view::{OutOfRange, OutputView, RangeWarnings, RuleFiring, RuleView, rule_view};
 pub use self_tuning::{TERM_NAMES, default_self_tuning};
+pub use viewers::{save_rule_view, save_surface};
 pub use system::{
     AggMethod, AndMethod, Connection, DefuzzMethod, FisKind, FuzzySystem, ImpMethod, OrMethod,
     Rule, Term, Variable,

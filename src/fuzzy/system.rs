@@ -229,7 +229,11 @@ impl FuzzySystem {
                 let at = format!("{side} {} '{}'", i + 1, v.name);
                 check_name(&at, &v.name)?;
                 let [lo, hi] = v.range;
-                if !(lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite()) {
+                // A Sugeno output may have an empty range (MATLAB's juggler.fis):
+                // its defuzzification does not use it.
+                let sugeno_output = side == "output" && self.kind == FisKind::Sugeno;
+                let ordered = lo < hi || (sugeno_output && lo == hi);
+                if !(lo.is_finite() && hi.is_finite() && ordered && (hi - lo).is_finite()) {
                     return Err(Error::Input(format!(
                         "{at}: Range [{lo} {hi}] must be two finite numbers, the first smaller"
                     )));

@@ -5,3 +5,4 @@ pub mod font;
 pub mod output;
 pub mod plot;
 pub mod run;
+pub mod surface;

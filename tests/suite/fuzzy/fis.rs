@@ -448,7 +448,7 @@ fn sugeno_specific_errors() {
 fn errors_without_a_line() {
     let e = read_fis("").unwrap_err();
     assert_eq!((e.line, e.message.as_str()), (0, "no [System] section"));
+    // Text before [System] is skipped (readfis.m), so this file has none.
     let e = read_fis("Name='x'\n").unwrap_err();
-    assert_eq!(e.line, 1);
-    assert!(e.message.contains("expected the [System] section header"));
+    assert_eq!((e.line, e.message.as_str()), (0, "no [System] section"));
 }

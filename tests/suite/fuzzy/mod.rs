@@ -11,3 +11,4 @@ mod matlab;
 mod membership;
 mod methods;
 mod support;
+mod tolerance;
