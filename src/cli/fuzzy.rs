@@ -142,7 +142,10 @@ pub fn run(cmd: FuzzyCommand) -> Result<()> {
         } => {
             let (system, compiled) = compile(&file, samples)?;
             check_count(&system, &values)?;
-            let warnings: Vec<String> = compiled.out_of_range(&values).map(|w| w.to_string()).collect();
+            let warnings: Vec<String> = compiled
+                .out_of_range(&values)
+                .map(|w| w.to_string())
+                .collect();
             let outputs = compiled.eval(&values)?;
             if json {
                 let named: serde_json::Map<String, serde_json::Value> = system

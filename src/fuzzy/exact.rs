@@ -369,6 +369,21 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                         visit.poly(a, b, p);
                     }
                 }
+                // Clipped (constant) outputs only: their probor is a constant,
+                // a plateau that mom, som and lom must see as one.
+                AggMethod::Probor
+                    if s.fns
+                        .iter()
+                        .all(|f| matches!(f, Stretch::Poly(p) if p.is_constant())) =>
+                {
+                    let mut c = 0.0;
+                    for f in s.fns.iter() {
+                        if let Stretch::Poly(p) = f {
+                            c = AggMethod::Probor.apply(c, p.c0);
+                        }
+                    }
+                    visit.poly(a, b, &Poly::constant(c));
+                }
                 // A sum or probor of smooth functions is smooth on [a, b].
                 AggMethod::Sum | AggMethod::Probor => {
                     let terms: &[CellTerm] = &s.terms;
@@ -501,7 +516,12 @@ fn pair_crossings(
         budget: PAIR_BUDGET,
         found: 0,
     };
-    let (fa, fb, ga, gb) = (f.eval(slots, a), f.eval(slots, b), g.eval(slots, a), g.eval(slots, b));
+    let (fa, fb, ga, gb) = (
+        f.eval(slots, a),
+        f.eval(slots, b),
+        g.eval(slots, a),
+        g.eval(slots, b),
+    );
     pair.isolate(a, b, [fa, fb, ga, gb], 60, out);
 }
 
@@ -840,4 +860,3 @@ impl Visitor for MaxSet {
         }
     }
 }
-

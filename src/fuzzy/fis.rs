@@ -550,11 +550,41 @@ pub fn read_fis_with_warnings(text: &str) -> Result<(FuzzySystem, Vec<FisWarning
     // Missing methods take readfis.m's defaults (mamdani, min, max, min, max,
     // centroid; a Sugeno system's is wtaver, the only one readfis would not
     // make it fail on).
-    let (kind, _) = method(sys, "Type", FisKind::from_matlab, FisKind::known(), FisKind::Mamdani)?;
-    let (and_method, _) = method(sys, "AndMethod", AndMethod::from_matlab, AndMethod::known(), AndMethod::Min)?;
-    let (or_method, _) = method(sys, "OrMethod", OrMethod::from_matlab, OrMethod::known(), OrMethod::Max)?;
-    let (imp_method, _) = method(sys, "ImpMethod", ImpMethod::from_matlab, ImpMethod::known(), ImpMethod::Min)?;
-    let (agg_method, _) = method(sys, "AggMethod", AggMethod::from_matlab, AggMethod::known(), AggMethod::Max)?;
+    let (kind, _) = method(
+        sys,
+        "Type",
+        FisKind::from_matlab,
+        FisKind::known(),
+        FisKind::Mamdani,
+    )?;
+    let (and_method, _) = method(
+        sys,
+        "AndMethod",
+        AndMethod::from_matlab,
+        AndMethod::known(),
+        AndMethod::Min,
+    )?;
+    let (or_method, _) = method(
+        sys,
+        "OrMethod",
+        OrMethod::from_matlab,
+        OrMethod::known(),
+        OrMethod::Max,
+    )?;
+    let (imp_method, _) = method(
+        sys,
+        "ImpMethod",
+        ImpMethod::from_matlab,
+        ImpMethod::known(),
+        ImpMethod::Min,
+    )?;
+    let (agg_method, _) = method(
+        sys,
+        "AggMethod",
+        AggMethod::from_matlab,
+        AggMethod::known(),
+        AggMethod::Max,
+    )?;
     let (defuzz_method, defuzz_line) = method(
         sys,
         "DefuzzMethod",
@@ -643,11 +673,23 @@ pub fn read_fis_with_warnings(text: &str) -> Result<(FuzzySystem, Vec<FisWarning
     };
     let mut inputs = Vec::new();
     for k in 1..=ni {
-        inputs.push(variable(find("Input", k, ni_e)?, "input", kind, ni, &mut warnings)?);
+        inputs.push(variable(
+            find("Input", k, ni_e)?,
+            "input",
+            kind,
+            ni,
+            &mut warnings,
+        )?);
     }
     let mut outputs = Vec::new();
     for k in 1..=no {
-        outputs.push(variable(find("Output", k, no_e)?, "output", kind, ni, &mut warnings)?);
+        outputs.push(variable(
+            find("Output", k, no_e)?,
+            "output",
+            kind,
+            ni,
+            &mut warnings,
+        )?);
     }
     let mut system = FuzzySystem {
         name,

@@ -542,7 +542,9 @@ impl Shape {
                     // Where the rising and the falling shoulder overlap their
                     // product can turn: locate its extrema so that every
                     // piece stays monotone.
-                    let slope = |x: f64| smf(a, b, x) * zmf_slope(c, d, x) + smf_slope(a, b, x) * zmf(c, d, x);
+                    let slope = |x: f64| {
+                        smf(a, b, x) * zmf_slope(c, d, x) + smf_slope(a, b, x) * zmf(c, d, x)
+                    };
                     roots_on(slope, lo, hi, &mut all[6..]);
                 }
                 Breaks::from_slice(&all)

@@ -36,8 +36,8 @@ pub use fis::{
 pub use membership::{MembershipFunction, SHAPE_NAMES, Shape};
 pub use rule_view::{OutOfRange, OutputView, RangeWarnings, RuleFiring, RuleView, rule_view};
 pub use self_tuning::{TERM_NAMES, default_self_tuning};
-pub use viewers::{save_rule_view, save_surface};
 pub use system::{
     AggMethod, AndMethod, Connection, DefuzzMethod, FisKind, FuzzySystem, ImpMethod, OrMethod,
     Rule, Term, Variable,
 };
+pub use viewers::{save_rule_view, save_surface};

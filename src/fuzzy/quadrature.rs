@@ -134,6 +134,29 @@ pub(crate) fn maximise(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
             best = (y, x);
         }
     }
+    // Comparing values places a smooth maximum only to about sqrt(eps) of
+    // the scale; the sign of a central difference places it to about eps / h.
+    let h = 1e-6 * (1.0 + best.1.abs());
+    let slope = |x: f64| f(x + h) - f(x - h);
+    let (mut l, mut r) = (best.1 - 1e3 * h, best.1 + 1e3 * h);
+    if l > a && r < b && slope(l) > 0.0 && slope(r) < 0.0 {
+        for _ in 0..100 {
+            let m = 0.5 * (l + r);
+            if m == l || m == r {
+                break;
+            }
+            if slope(m) > 0.0 {
+                l = m;
+            } else {
+                r = m;
+            }
+        }
+        let m = 0.5 * (l + r);
+        let y = f(m);
+        if y >= best.0 - 1e-15 {
+            best = (y.max(best.0), m);
+        }
+    }
     best
 }
 

@@ -44,7 +44,10 @@ impl CompiledSystem {
     /// The inputs of `inputs` that lie outside their variable's range, in
     /// order (allocation-free; the result of [`CompiledSystem::evaluate`] does
     /// not depend on it). Inputs beyond the system's count are ignored.
-    pub fn out_of_range<'a>(&'a self, inputs: &'a [f64]) -> impl Iterator<Item = OutOfRange<'a>> + 'a {
+    pub fn out_of_range<'a>(
+        &'a self,
+        inputs: &'a [f64],
+    ) -> impl Iterator<Item = OutOfRange<'a>> + 'a {
         self.system()
             .inputs
             .iter()
@@ -84,7 +87,8 @@ impl RangeWarnings {
         if self.warned.len() < sys.num_inputs() {
             self.warned.resize(sys.num_inputs(), false);
         }
-        sys.out_of_range(inputs).filter(move |w| !std::mem::replace(&mut self.warned[w.input], true))
+        sys.out_of_range(inputs)
+            .filter(move |w| !std::mem::replace(&mut self.warned[w.input], true))
     }
 }
 

@@ -42,7 +42,11 @@ pub fn save_rule_view(
         for (name, xs, ys) in membership_curves(v, 401) {
             p = p.with(Series::new(name, xs, ys));
         }
-        p = p.with(Series::dashed(format!("{} = {x}", v.name), vec![x, x], vec![0.0, 1.0]));
+        p = p.with(Series::dashed(
+            format!("{} = {x}", v.name),
+            vec![x, x],
+            vec![0.0, 1.0],
+        ));
         panels.push(p);
     }
     for (o, out_view) in view.outputs.iter().enumerate() {
@@ -96,7 +100,11 @@ pub fn save_rule_view(
             }
         }
         let y = out_view.value;
-        p = p.with(Series::dashed(format!("{name} = {y:.6}"), vec![y, y], vec![0.0, 1.0]));
+        p = p.with(Series::dashed(
+            format!("{name} = {y:.6}"),
+            vec![y, y],
+            vec![0.0, 1.0],
+        ));
         panels.push(p);
     }
     let inputs: Vec<String> = view
@@ -134,7 +142,11 @@ pub fn save_surface(
         )));
     }
     if !(2..=401).contains(&grid) {
-        return Err(Error::invalid("grid", grid, "between 2 and 401 points per input"));
+        return Err(Error::invalid(
+            "grid",
+            grid,
+            "between 2 and 401 points per input",
+        ));
     }
     let staged = StagedDir::new(out).map_err(report_error("the surface"))?;
     let mut stems = Vec::new();
@@ -164,6 +176,11 @@ pub fn save_surface(
     let target = staged.commit().map_err(report_error("the surface"))?;
     Ok(stems
         .iter()
-        .flat_map(|s| [target.join(format!("{s}.png")), target.join(format!("{s}.svg"))])
+        .flat_map(|s| {
+            [
+                target.join(format!("{s}.png")),
+                target.join(format!("{s}.svg")),
+            ]
+        })
         .collect())
 }

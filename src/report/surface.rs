@@ -59,17 +59,25 @@ fn check(s: &Surface) -> Result<()> {
         s.values.len(),
         s.x.len() * s.y.len()
     );
-    ensure!(s.values.iter().all(|v| v.is_finite()), "values must be finite");
+    ensure!(
+        s.values.iter().all(|v| v.is_finite()),
+        "values must be finite"
+    );
     Ok(())
 }
 
-fn draw<DB: DrawingBackend>(s: &Surface, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()> {
+fn draw<DB: DrawingBackend>(
+    s: &Surface,
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<()> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {e}");
     root.fill(&WHITE).map_err(err)?;
     let (mut zlo, mut zhi) = s
         .values
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     if zhi - zlo < 1e-12 * (1.0 + zlo.abs()) {
         zlo -= 0.5;
         zhi += 0.5;
@@ -116,7 +124,11 @@ fn draw<DB: DrawingBackend>(s: &Surface, root: &DrawingArea<DB, plotters::coord:
         (s.z_label.as_str(), (xlo, zhi, ylo)),
     ];
     chart
-        .draw_series(labels.iter().map(|(l, p)| Text::new(l.to_string(), *p, text.clone())))
+        .draw_series(
+            labels
+                .iter()
+                .map(|(l, p)| Text::new(l.to_string(), *p, text.clone())),
+        )
         .map_err(err)?;
     Ok(())
 }

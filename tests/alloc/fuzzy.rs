@@ -24,11 +24,21 @@ AndMethod='prod'\nOrMethod='probor'\nImpMethod='prod'\nAggMethod='sum'\nDefuzzMe
 NumMFs=1\nMF1='hi':'sigmf',[5 0.5]\n[Output1]\nName='z'\nRange=[0 10]\nNumMFs=2\n\
 MF1='c':'constant',[3]\nMF2='l':'linear',[1 2 0.5]\n[Rules]\n1 1, 1 (1) : 1\n-1 0, 2 (1) : 2\n";
 
+fn example(name: &str) -> FuzzySystem {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fis")
+        .join(name);
+    read_fis(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 fn systems() -> Vec<(String, FuzzySystem)> {
     let mut v = vec![
         ("default".to_string(), default_self_tuning()),
         ("tipper".to_string(), read_fis(TIPPER).unwrap()),
         ("sugeno".to_string(), read_fis(SUGENO).unwrap()),
+        // Smooth clipped sets crossing each other: the mixed envelope of exact mode.
+        ("mam21".to_string(), example("mam21.fis")),
+        ("mom3".to_string(), example("mom3.fis")),
     ];
     for (imp, agg, defuzz) in [
         (ImpMethod::Prod, AggMethod::Sum, DefuzzMethod::Bisector),
@@ -81,6 +91,19 @@ fn evaluation_allocates_nothing() {
             );
         }
     }
+}
+
+#[test]
+fn out_of_range_warnings_allocate_nothing() {
+    let compiled = CompiledSystem::new(&default_self_tuning(), Resolution::Exact).unwrap();
+    let x = [4.0, -5.0];
+    let mut n = 0;
+    let count = allocations(|| {
+        for _ in 0..100 {
+            n += compiled.out_of_range(&x).count();
+        }
+    });
+    assert_eq!((count, n), (0, 200));
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! MATLAB's own published results: the `tipper.fis` example of the Fuzzy
 //! Logic Toolbox and the outputs its documentation prints for it.
 
-use spw::fuzzy::{CompiledSystem, Resolution, read_fis};
+use spw::fuzzy::{CompiledSystem, DefuzzMethod, Resolution, Shape, defuzz_sampled, read_fis};
 
 /// `tipper.fis` as shipped with the Fuzzy Logic Toolbox.
 const TIPPER: &str = "[System]
@@ -65,4 +65,21 @@ fn tipper_matches_the_values_matlab_documents() {
             "tipper{input:?} = {y}, MATLAB {expected}"
         );
     }
+}
+
+#[test]
+fn defuzz_matches_the_value_matlab_documents() {
+    // https://www.mathworks.com/help/fuzzy/defuzz.html:
+    // x = -10:0.1:10; mf = trapmf(x,[-10 -8 -4 7]); defuzz(x,mf,"centroid") = -3.2857.
+    let x: Vec<f64> = (0..=200).map(|k| -10.0 + 0.1 * k as f64).collect();
+    let t = Shape::from_matlab("trapmf", &[-10.0, -8.0, -4.0, 7.0]).unwrap();
+    let mf: Vec<f64> = x.iter().map(|&v| t.eval(v)).collect();
+    let y = defuzz_sampled(&x, &mf, DefuzzMethod::Centroid).unwrap();
+    assert!((y - -3.2857).abs() < 5e-5, "{y}");
+}
+
+#[test]
+fn the_shipped_tipper_file_is_the_one_tested_here() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fis/tipper.fis");
+    assert_eq!(std::fs::read_to_string(path).unwrap(), TIPPER);
 }

@@ -5,10 +5,12 @@
 //! definitions that the other modules hold the engine against.
 
 mod cli;
+mod conformance;
 mod default;
 mod fis;
 mod matlab;
 mod membership;
 mod methods;
+mod property;
 mod support;
 mod tolerance;

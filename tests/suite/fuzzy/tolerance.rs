@@ -13,8 +13,12 @@ use spw::fuzzy::{
 use super::support;
 
 fn example(name: &str) -> String {
-    std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fis").join(name))
-        .unwrap()
+    std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fis")
+            .join(name),
+    )
+    .unwrap()
 }
 
 /// The tipper file as a careless editor or another tool might leave it.
@@ -46,7 +50,10 @@ fn comments_crlf_blank_lines_and_missing_counts_change_nothing() {
     let b = read_fis(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert_eq!(a, b);
     for res in [Resolution::Sampled(101), Resolution::Exact] {
-        let (ca, cb) = (CompiledSystem::new(&a, res).unwrap(), CompiledSystem::new(&b, res).unwrap());
+        let (ca, cb) = (
+            CompiledSystem::new(&a, res).unwrap(),
+            CompiledSystem::new(&b, res).unwrap(),
+        );
         for x in [[2.0, 1.0], [4.0, 5.0], [7.0, 8.0], [9.5, 0.5]] {
             assert_eq!(ca.eval(&x).unwrap(), cb.eval(&x).unwrap());
         }
@@ -61,7 +68,11 @@ fn every_fuzzylite_example_here_loads() {
     assert_eq!((s.name.as_str(), s.rules.len()), ("juggler", 9));
     assert_eq!(warnings.len(), 1);
     assert_eq!(warnings[0].line, 34);
-    assert!(warnings[0].message.contains("Range of [Output1] is empty"), "{}", warnings[0]);
+    assert!(
+        warnings[0].message.contains("Range of [Output1] is empty"),
+        "{}",
+        warnings[0]
+    );
     let c = CompiledSystem::new(&s, Resolution::default()).unwrap();
     for x in [[0.0, 1.571], [-3.0, 0.5], [2.5, 2.9]] {
         let y = c.eval(&x).unwrap();
@@ -88,18 +99,35 @@ fn names_with_spaces_and_percent_signs_in_quotes() {
 #[test]
 fn missing_methods_take_the_defaults_of_readfis() {
     let keep = |l: &&str| !l.contains("Method") && !l.starts_with("Type");
-    let text: Vec<&str> = example("tipper.fis").lines().filter(keep).collect();
+    let tipper = example("tipper.fis");
+    let text: Vec<&str> = tipper.lines().filter(keep).collect();
     let s = read_fis(&text.join("\n")).unwrap();
     assert_eq!(s.kind, FisKind::Mamdani);
     assert_eq!(
-        (s.and_method, s.or_method, s.imp_method, s.agg_method, s.defuzz_method),
-        (AndMethod::Min, OrMethod::Max, ImpMethod::Min, AggMethod::Max, DefuzzMethod::Centroid)
+        (
+            s.and_method,
+            s.or_method,
+            s.imp_method,
+            s.agg_method,
+            s.defuzz_method
+        ),
+        (
+            AndMethod::Min,
+            OrMethod::Max,
+            ImpMethod::Min,
+            AggMethod::Max,
+            DefuzzMethod::Centroid
+        )
     );
-    let text: Vec<&str> = example("juggler.fis")
+    let juggler = example("juggler.fis");
+    let text: Vec<&str> = juggler
         .lines()
         .filter(|l| !l.starts_with("DefuzzMethod"))
         .collect();
-    assert_eq!(read_fis(&text.join("\n")).unwrap().defuzz_method, DefuzzMethod::Wtaver);
+    assert_eq!(
+        read_fis(&text.join("\n")).unwrap().defuzz_method,
+        DefuzzMethod::Wtaver
+    );
 }
 
 #[test]
@@ -108,7 +136,10 @@ fn an_empty_range_is_refused_where_it_matters() {
     for (old, at) in [("Range=[0 10]", "[Input1]"), ("Range=[0 30]", "[Output1]")] {
         let text = tipper.replacen(old, "Range=[0 0]", 1);
         let e = read_fis(&text).unwrap_err().to_string();
-        assert!(e.contains(&format!("Range of {at} must be [min max] with min < max")), "{e}");
+        assert!(
+            e.contains(&format!("Range of {at} must be [min max] with min < max")),
+            "{e}"
+        );
     }
     let juggler = example("juggler.fis").replace("Range=[-4.000 4.000]", "Range=[1 1]");
     let e = read_fis(&juggler).unwrap_err().to_string();

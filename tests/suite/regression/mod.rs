@@ -2,4 +2,5 @@
 //! wrong, not the fix), so that it cannot come back unseen. One file per
 //! area of `src/`; a new regression test goes into the file of its area.
 
+mod fuzzy;
 mod scenario;

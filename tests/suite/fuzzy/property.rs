@@ -1,0 +1,287 @@
+//! Exact mode (`samples = 0`) on random Mamdani systems against an
+//! independent reference: the naive pointwise aggregate of `support`
+//! integrated by adaptive Boole quadrature, its maxima located by sampling
+//! and golden-section search (`support::exact_defuzz`). The systems use
+//! every membership-function shape, every AND, OR, implication, aggregation
+//! and defuzzification method, NOT terms, weights, near-equal clip levels
+//! (two rules firing at levels 1e-12 to 1e-3 apart), plateaus (trapmf,
+//! gauss2mf, zmf, smf, pimf, clipped tops) and touching supports. 10,000
+//! systems in four tests of 2,500 (about 10 s each in release); every
+//! output must agree to 1e-9 of its range.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use spw::fuzzy::{
+    AggMethod, AndMethod, CompiledSystem, Connection, DefuzzMethod, FisKind, FuzzySystem,
+    ImpMethod, MembershipFunction, OrMethod, Resolution, Rule, Term, Variable, write_fis,
+};
+
+use super::support;
+
+fn shape(rng: &mut ChaCha8Rng, lo: f64, hi: f64, neighbour: Option<f64>) -> MembershipFunction {
+    let w = hi - lo;
+    let pos = |rng: &mut ChaCha8Rng| lo - 0.15 * w + 1.3 * w * rng.random::<f64>();
+    let width = |rng: &mut ChaCha8Rng| w * (0.03 + 0.4 * rng.random::<f64>());
+    let sorted = |rng: &mut ChaCha8Rng, n: usize| {
+        let mut v: Vec<f64> = (0..n).map(|_| pos(rng)).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let kind = rng.random_range(0..11);
+    let (name, p): (&str, Vec<f64>) = match kind {
+        0 => {
+            let mut v = sorted(rng, 3);
+            if let Some(c) = neighbour {
+                // Touching supports: this triangle starts where the last one ended.
+                v = vec![c, c + width(rng), c + 2.0 * width(rng)];
+                v.sort_by(f64::total_cmp);
+            }
+            if rng.random_bool(0.1) {
+                v[1] = v[0]; // a vertical side
+            }
+            ("trimf", v)
+        }
+        1 => {
+            let mut v = sorted(rng, 4);
+            if rng.random_bool(0.15) {
+                v.swap(1, 2); // b > c: a triangle lower than 1
+            }
+            ("trapmf", v)
+        }
+        2 => ("gaussmf", vec![width(rng), pos(rng)]),
+        3 => {
+            let (c1, c2) = (pos(rng), pos(rng));
+            ("gauss2mf", vec![width(rng), c1, width(rng), c2])
+        }
+        4 => (
+            "gbellmf",
+            vec![width(rng), 0.5 + 3.5 * rng.random::<f64>(), pos(rng)],
+        ),
+        5 => {
+            let a = (2.0 + 30.0 * rng.random::<f64>()) / w;
+            (
+                "sigmf",
+                vec![if rng.random_bool(0.5) { a } else { -a }, pos(rng)],
+            )
+        }
+        6 => {
+            let v = sorted(rng, 2);
+            let (a1, a2) = (
+                (2.0 + 30.0 * rng.random::<f64>()) / w,
+                (2.0 + 30.0 * rng.random::<f64>()) / w,
+            );
+            ("dsigmf", vec![a1, v[0], a2, v[1]])
+        }
+        7 => {
+            let v = sorted(rng, 2);
+            let (a1, a2) = (
+                (2.0 + 30.0 * rng.random::<f64>()) / w,
+                (2.0 + 30.0 * rng.random::<f64>()) / w,
+            );
+            ("psigmf", vec![a1, v[0], -a2, v[1]])
+        }
+        8 => ("zmf", sorted(rng, 2)),
+        9 => {
+            let mut v = sorted(rng, 2);
+            if rng.random_bool(0.1) {
+                v.reverse(); // a >= b: a step
+            }
+            ("smf", v)
+        }
+        _ => {
+            let mut v = sorted(rng, 4);
+            if rng.random_bool(0.3) {
+                v.swap(1, 2); // overlapping shoulders
+            }
+            ("pimf", v)
+        }
+    };
+    MembershipFunction::from_matlab(name, &p).unwrap()
+}
+
+fn variable(rng: &mut ChaCha8Rng, name: &str, n: usize, input: bool) -> Variable {
+    let lo = -10.0 + 10.0 * rng.random::<f64>();
+    let hi = lo + 1.0 + 20.0 * rng.random::<f64>();
+    let mut terms = Vec::new();
+    let mut last_end = None;
+    for k in 0..n {
+        let touching = if rng.random_bool(0.2) { last_end } else { None };
+        let mf = if input {
+            // Inputs: shapes whose degree is easy to vary; plateaus of 1 included.
+            match rng.random_range(0..3) {
+                0 => shape(rng, lo, hi, None),
+                1 => {
+                    let mut v: Vec<f64> = (0..4)
+                        .map(|_| lo + (hi - lo) * rng.random::<f64>())
+                        .collect();
+                    v.sort_by(f64::total_cmp);
+                    MembershipFunction::from_matlab("trapmf", &v).unwrap()
+                }
+                _ => MembershipFunction::from_matlab(
+                    "gaussmf",
+                    &[
+                        0.1 * (hi - lo) + 0.3 * (hi - lo) * rng.random::<f64>(),
+                        lo + (hi - lo) * rng.random::<f64>(),
+                    ],
+                )
+                .unwrap(),
+            }
+        } else {
+            shape(rng, lo, hi, touching)
+        };
+        if let MembershipFunction::Shape(s) = &mf {
+            last_end = s.params().last().copied();
+        }
+        terms.push(Term::new(format!("t{}", k + 1), mf));
+    }
+    Variable::new(name, [lo, hi], terms)
+}
+
+/// A random Mamdani system with `defuzz`, and an input vector for it.
+fn system(rng: &mut ChaCha8Rng, defuzz: DefuzzMethod) -> (FuzzySystem, Vec<f64>) {
+    let ni = rng.random_range(1..=2);
+    let inputs: Vec<Variable> = (0..ni)
+        .map(|i| {
+            let n = rng.random_range(2..=3);
+            variable(rng, &format!("in{}", i + 1), n, true)
+        })
+        .collect();
+    let n_out = rng.random_range(2..=5);
+    let outputs = vec![variable(rng, "out", n_out, false)];
+    let nr = rng.random_range(2..=6);
+    let mut rules: Vec<Rule> = Vec::new();
+    for r in 0..nr {
+        let near_equal = r > 0 && rng.random_bool(0.3);
+        let rule = if near_equal {
+            // The same premise as an earlier rule, another consequent, and a
+            // weight a hair lower: two clip levels nearly equal.
+            let base = rules[rng.random_range(0..rules.len())].clone();
+            let eps = [0.0, 1e-12, 1e-9, 1e-6, 1e-3][rng.random_range(0..5)];
+            Rule {
+                consequent: vec![rng.random_range(1..=outputs[0].terms.len() as i32)],
+                weight: base.weight * (1.0 - eps),
+                ..base
+            }
+        } else {
+            let mut antecedent: Vec<i32> = inputs
+                .iter()
+                .map(|v| {
+                    let n = v.terms.len() as i32;
+                    match rng.random_range(0..10) {
+                        0 => 0,
+                        1 => -rng.random_range(1..=n),
+                        _ => rng.random_range(1..=n),
+                    }
+                })
+                .collect();
+            if antecedent.iter().all(|&k| k == 0) {
+                antecedent[0] = 1;
+            }
+            let n = outputs[0].terms.len() as i32;
+            let k = rng.random_range(1..=n);
+            Rule {
+                antecedent,
+                consequent: vec![if rng.random_bool(0.1) { -k } else { k }],
+                weight: if rng.random_bool(0.6) {
+                    1.0
+                } else {
+                    0.2 + 0.8 * rng.random::<f64>()
+                },
+                connection: if rng.random_bool(0.7) {
+                    Connection::And
+                } else {
+                    Connection::Or
+                },
+            }
+        };
+        rules.push(rule);
+    }
+    let x: Vec<f64> = inputs
+        .iter()
+        .map(|v| v.range[0] + (v.range[1] - v.range[0]) * rng.random::<f64>())
+        .collect();
+    let sys = FuzzySystem {
+        name: "random".into(),
+        kind: FisKind::Mamdani,
+        and_method: if rng.random_bool(0.5) {
+            AndMethod::Min
+        } else {
+            AndMethod::Prod
+        },
+        or_method: if rng.random_bool(0.5) {
+            OrMethod::Max
+        } else {
+            OrMethod::Probor
+        },
+        imp_method: if rng.random_bool(0.6) {
+            ImpMethod::Min
+        } else {
+            ImpMethod::Prod
+        },
+        agg_method: [
+            AggMethod::Max,
+            AggMethod::Max,
+            AggMethod::Sum,
+            AggMethod::Probor,
+        ][rng.random_range(0..4)],
+        defuzz_method: defuzz,
+        inputs,
+        outputs,
+        rules,
+    };
+    (sys, x)
+}
+
+/// `count` random systems from `seed`, cycling over `methods`.
+fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut worst = (0.0, String::new());
+    let mut failures = 0;
+    for n in 0..count {
+        let (sys, x) = system(&mut rng, methods[n % methods.len()]);
+        let c = CompiledSystem::new(&sys, Resolution::Exact).unwrap();
+        let y = c.eval(&x).unwrap()[0];
+        let r = std::panic::catch_unwind(|| support::exact_evalfis(&sys, &x)[0])
+            .unwrap_or_else(|_| panic!("system {n} at {x:?}:\n{}", write_fis(&sys)));
+        let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
+        let err = (y - r).abs() / w;
+        if !(err <= 1e-9) {
+            failures += 1;
+        }
+        if !(err <= worst.0) {
+            worst = (
+                err,
+                format!(
+                    "system {n} at {x:?}: exact {y}, reference {r}\n{}",
+                    write_fis(&sys)
+                ),
+            );
+        }
+    }
+    assert!(
+        failures == 0,
+        "{failures} of {count} systems off by more than 1e-9 of the range; the largest error, {:.3e}, in {}",
+        worst.0,
+        worst.1
+    );
+}
+
+#[test]
+fn exact_centroid_on_random_systems() {
+    check(1, 2500, &[DefuzzMethod::Centroid]);
+}
+
+#[test]
+fn exact_bisector_on_random_systems() {
+    check(2, 2500, &[DefuzzMethod::Bisector]);
+}
+
+#[test]
+fn exact_mom_on_random_systems() {
+    check(3, 2500, &[DefuzzMethod::Mom]);
+}
+
+#[test]
+fn exact_som_and_lom_on_random_systems() {
+    check(4, 2500, &[DefuzzMethod::Som, DefuzzMethod::Lom]);
+}
