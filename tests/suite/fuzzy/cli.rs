@@ -261,3 +261,114 @@ fn eval_fuzzy_accepts_the_common_keys() {
         r[3]
     );
 }
+
+fn tipper_path() -> String {
+    format!("{}/fis/tipper.fis", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn fuzzy_eval_json_and_out_of_range_warnings() {
+    let out = spw()
+        .args(["fuzzy", "eval", &tipper_path(), "11", "-1", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 2, "{v}");
+    assert!(
+        v["warnings"][0]
+            .as_str()
+            .unwrap()
+            .contains("input 1 'service' expects a value in range [0 10]")
+    );
+    let y = v["outputs"]["tip"].as_f64().unwrap();
+    assert_eq!(v["values"][0].as_f64().unwrap(), y);
+    // Text mode: the same number, each warning once on standard error.
+    let out = spw()
+        .args(["fuzzy", "eval", &tipper_path(), "11", "-1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.matches("warning: input 1").count(), 1, "{err}");
+    assert_eq!(err.matches("warning: input 2").count(), 1, "{err}");
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap().trim(),
+        format!("tip = {y}")
+    );
+    // In range: no warning.
+    let out = spw()
+        .args(["fuzzy", "eval", &tipper_path(), "2", "1"])
+        .output()
+        .unwrap();
+    assert!(out.stderr.is_empty());
+}
+
+#[test]
+fn fuzzy_rules_as_text_json_and_figure() {
+    let out = spw()
+        .args(["fuzzy", "rules", &tipper_path(), "2", "1", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rules = v["rules"].as_array().unwrap();
+    assert_eq!(rules.len(), 3);
+    // Rule 1 is "poor OR rancid": food 1 is fully rancid.
+    assert_eq!(rules[0]["firing"].as_f64().unwrap(), 1.0);
+    assert_eq!(rules[1]["antecedents"][1], Value::Null);
+    let o = &v["outputs"][0];
+    assert_eq!(o["x"].as_array().unwrap().len(), 101);
+    assert_eq!(o["aggregate"].as_array().unwrap().len(), 101);
+    assert!((o["value"].as_f64().unwrap() - 7.0169).abs() < 5e-5);
+    let dir = std::env::temp_dir().join(format!("spw_fuzzy_rules_{}", std::process::id()));
+    let out = spw()
+        .args(["fuzzy", "rules", &tipper_path(), "2", "1", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("rule   1: degrees [0.4111 1.0000] firing 1.000000"),
+        "{text}"
+    );
+    for f in ["rules.png", "rules.svg"] {
+        assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 1000, "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fuzzy_surface_writes_a_3d_figure_per_output() {
+    let dir = std::env::temp_dir().join(format!("spw_fuzzy_surface_{}", std::process::id()));
+    let out = spw()
+        .args(["fuzzy", "surface", "default", "--grid", "15", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "surface3d_1_dKp.png",
+        "surface3d_1_dKp.svg",
+        "surface3d_2_dKd.png",
+        "surface3d_2_dKd.svg",
+    ] {
+        assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 1000, "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    // One input: refused with a reason.
+    let one = spw()
+        .args([
+            "fuzzy",
+            "surface",
+            &format!("{}/fis/mom3.fis", env!("CARGO_MANIFEST_DIR")),
+        ])
+        .output()
+        .unwrap();
+    assert!(!one.status.success());
+    assert!(String::from_utf8_lossy(&one.stderr).contains("a surface needs two"));
+}
