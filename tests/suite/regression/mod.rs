@@ -3,6 +3,7 @@
 //! area of `src/`; a new regression test goes into the file of its area.
 
 mod eval;
+mod fuzzy;
 mod kinematics;
 mod scenario;
 mod sim;
