@@ -9,7 +9,6 @@ use super::fmt_number;
 use super::integrator::{Integrator, IntegratorConfig, State};
 use crate::dynamics::{Dynamics, FullModel};
 use crate::error::{Error, Result, ensure_finite};
-use crate::kinematics::KinematicsData;
 
 /// Joint friction `tau_f = b qd + f_c tanh(qd / v_s)`: viscous plus Coulomb,
 /// the Coulomb step smoothed over `v_s` so that the equations stay smooth for
@@ -191,10 +190,9 @@ impl<D: Dynamics> Plant<D> {
     #[inline]
     pub fn derivative(&self, t: f64, x: &State, tau: &Vector3<f64>) -> Result<State> {
         let (q, qd) = split_state(x);
-        let k = KinematicsData::compute(self.model.mechanism(), &q, &qd)?;
-        let terms = self.model.terms(&k);
         let net = tau + self.disturbance.torque(t) - self.friction.torque(&qd);
-        let qdd = terms.forward_dynamics(&net)?;
+        // For the full model, its one-stage fast path (FullModel::acceleration).
+        let qdd = self.model.forward_dynamics(&q, &qd, &net)?;
         Ok(state_from(&qd, &qdd))
     }
 

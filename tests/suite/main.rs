@@ -9,6 +9,7 @@ mod cli;
 mod control;
 mod dynamics;
 mod eval;
+mod fast_path;
 mod fuzz;
 mod fuzzy;
 mod kinematics;
