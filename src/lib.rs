@@ -7,6 +7,7 @@
 pub mod control;
 pub mod dynamics;
 pub mod error;
+pub mod export;
 pub mod fuzzy;
 pub mod kinematics;
 pub mod mechanism;

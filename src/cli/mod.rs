@@ -20,6 +20,7 @@ macro_rules! say {
 
 mod compare;
 mod eval;
+mod export;
 mod fuzzy;
 mod kinematics;
 mod model_error;
@@ -67,6 +68,11 @@ enum Command {
     Sweep(study::SweepArgs),
     /// Choose controller settings that minimise a study's [tune] objective over its draws.
     Tune(study::TuneArgs),
+    /// Export the wrist and its controller: FMI 2.0 co-simulation FMUs, a MuJoCo MJCF model.
+    Export {
+        #[command(subcommand)]
+        cmd: export::ExportCommand,
+    },
     /// Machine-readable interface: JSON Lines requests on stdin, one JSON reply per line on stdout.
     Eval,
 }
@@ -98,6 +104,7 @@ pub fn main() -> ExitCode {
         Command::Compare(a) => compare::compare(a),
         Command::Sweep(a) => study::sweep(a),
         Command::Tune(a) => study::tune(a),
+        Command::Export { cmd } => export::run(cmd),
         Command::Eval => eval::run(),
     };
     match result {

@@ -110,6 +110,11 @@ impl Pid {
         self.integral
     }
 
+    /// Restores the integrator state (a co-simulation master rolling back).
+    pub fn set_integral(&mut self, integral: Vector3<f64>) {
+        self.integral = integral;
+    }
+
     /// Whether the command includes the gravity feed-forward.
     pub fn has_gravity_feedforward(&self) -> bool {
         self.gravity.is_some()

@@ -138,6 +138,24 @@ impl Integrator {
         &self.config
     }
 
+    /// The step the adaptive integrator will try next (the fixed step for
+    /// RK4), s: with the counters, all the state it carries between periods.
+    pub fn next_step(&self) -> f64 {
+        self.next_step
+    }
+
+    /// Restores the step to try next (a co-simulation master rolling back);
+    /// kept within the configured bounds.
+    pub fn set_next_step(&mut self, h: f64) {
+        self.next_step = match self.config {
+            IntegratorConfig::Rk4 { step } => step,
+            IntegratorConfig::DormandPrince {
+                max_step, min_step, ..
+            } if h.is_finite() => h.clamp(min_step, max_step),
+            IntegratorConfig::DormandPrince { .. } => self.next_step,
+        };
+    }
+
     /// Advances `x` from `t0` to `t1` under `f(t, x) -> dx/dt`.
     pub fn advance<F>(&mut self, f: &mut F, t0: f64, t1: f64, x: &mut State) -> Result<()>
     where
