@@ -11,10 +11,14 @@ cd "$(dirname "$0")/.."
 # The Rust tests: the library, the CLI end to end, the allocation tests.
 cargo test --release
 
+# What the FMU and MJCF tests run: the spw binary (built by cargo test
+# above, rebuilt here in case) and the FMUs' shared library.
+cargo build --release --quiet -p spw -p spw-fmu
+
 # The Python package, the FMUs and MJCF, and the HTML report in a browser:
 # pytest in target/venv (set up here), over these folders (each must exist).
 python=$(scripts/setup-test-env.sh | tail -n 1)
-pytest_dirs=()
+pytest_dirs=(tests/cosim)
 if [ ${#pytest_dirs[@]} -gt 0 ]; then
     "$python" -m pytest -q "${pytest_dirs[@]}"
 fi

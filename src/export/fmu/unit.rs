@@ -19,7 +19,7 @@ use crate::control::{ControlInput, ControlOutput, Controller, Pid};
 use crate::dynamics::{Dynamics, FullModel};
 use crate::error::{Error, Result};
 use crate::kinematics::{KinematicsData, forward_kinematics, singularity_measures};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, merge_tables};
 use crate::sim::{Integrator, Plant, State};
 use crate::trajectory::JointPoint;
 
@@ -96,6 +96,9 @@ enum Dynamic {
 /// One instance of a unit.
 pub struct Unit {
     description: Arc<ModelDescription>,
+    /// The scenario sections the unit was exported with: what no parameter
+    /// sets (the controller's kind, ...) comes from here.
+    base: toml::Table,
     resources: PathBuf,
     values: Vec<Value>,
     phase: Phase,
@@ -153,12 +156,13 @@ impl Unit {
                 resources.join(super::PACKAGE_FILE).display()
             )));
         }
-        Ok(Unit::from_description(Arc::new(description), resources))
+        Ok(Unit::new(Arc::new(description), &package, resources))
     }
 
-    /// A unit of a description already built (several instances, tests).
-    pub fn from_description(description: Arc<ModelDescription>, resources: &Path) -> Unit {
+    /// A unit of a package whose description is already built.
+    pub fn new(description: Arc<ModelDescription>, package: &Package, resources: &Path) -> Unit {
         Unit {
+            base: package.scenario.clone(),
             values: start_values(&description.variables),
             description,
             resources: resources.to_path_buf(),
@@ -405,7 +409,9 @@ impl Unit {
 
     /// The scenario the parameters describe.
     fn scenario(&self) -> Result<Scenario> {
-        let table = parameter_table(&self.description.variables, &self.values)?;
+        let params = parameter_table(&self.description.variables, &self.values)?;
+        let mut table = self.base.clone();
+        merge_tables(&mut table, &params);
         Scenario::from_table(&table, &self.resources)
     }
 
@@ -915,12 +921,4 @@ impl Reader<'_> {
     fn f64(&mut self) -> Result<f64> {
         Ok(f64::from_le_bytes(self.array()?))
     }
-}
-
-/// The package of a unit, for a caller that has one in memory.
-pub fn unit_of(package: &Package, resources: &Path) -> Result<Unit> {
-    Ok(Unit::from_description(
-        Arc::new(package.description(resources)?),
-        resources,
-    ))
 }
