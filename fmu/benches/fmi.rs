@@ -73,3 +73,25 @@ fn plant_do_step_1ms(bencher: divan::Bencher) {
         fmi2FreeInstance(c);
     }
 }
+
+/// The same step straight through the library (`Integrator::advance` over
+/// `Plant::derivative`): the floor the C functions add to.
+#[divan::bench]
+fn library_advance_1ms(bencher: divan::Bencher) {
+    let scenario = Scenario::default();
+    let plant = scenario.setup().expect("setup").plant;
+    let (package, _) = Package::new(&scenario, Part::Plant).expect("package");
+    let mut x0 = spw::sim::State::zeros();
+    for i in 0..3 {
+        x0[i] = package.initial.q[i];
+        x0[3 + i] = package.initial.qd[i];
+    }
+    let tau = nalgebra::Vector3::new(0.05, 0.02, -0.03);
+    let mut integ = spw::sim::Integrator::new(scenario.sim.integrator).expect("integrator");
+    bencher.bench_local(|| {
+        let mut x = x0;
+        let mut f = |s: f64, state: &spw::sim::State| plant.derivative(s, state, &tau);
+        integ.advance(&mut f, 0.0, 1e-3, &mut x).expect("advance");
+        divan::black_box(x)
+    });
+}

@@ -121,6 +121,7 @@ def test_constrained_dynamics_at_20_random_states_agree_with_spws_full_model_to_
         e = spw_eval(op="energy", q=list(q), qd=list(qd))
         assert d.energy[1] == pytest.approx(e["kinetic"], rel=1e-8)
         assert d.energy[0] == pytest.approx(e["potential"], rel=1e-12)
+    print(f"worst relative difference of the joint accelerations: {worst:.2e}")
     assert worst <= 1e-6, worst
 
 

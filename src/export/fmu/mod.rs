@@ -49,6 +49,9 @@ const SECTIONS: [&str; 6] = [
     "sim",
 ];
 
+/// A file packed in `resources/`: its name and bytes.
+pub type PackedFile = (String, Vec<u8>);
+
 /// What `resources/spw.toml` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -65,10 +68,10 @@ pub struct Package {
 impl Package {
     /// The package of one part of a scenario; with the `.fis` file it needs
     /// packed beside it (its name in `resources/` and its text).
-    pub fn new(scenario: &Scenario, part: Part) -> Result<(Package, Option<(String, Vec<u8>)>)> {
+    pub fn new(scenario: &Scenario, part: Part) -> Result<(Package, Option<PackedFile>)> {
         let initial = Initial::from_scenario(scenario)?;
         let mut table = scenario.resolved_table()?;
-        table.retain(|k, _| SECTIONS.iter().any(|x| *x == &*k));
+        table.retain(|k, _| SECTIONS.contains(&k));
         let mut fis = None;
         if let (Part::Controller, ControllerConfig::FuzzyComputedTorque(c)) =
             (part, &scenario.controller)
@@ -215,7 +218,7 @@ fn zip_fmu(
     part: Part,
     binary: &[u8],
     package: &str,
-    fis: Option<&(String, Vec<u8>)>,
+    fis: Option<&PackedFile>,
 ) -> zip::result::ZipResult<Vec<u8>> {
     let mut buf = std::io::Cursor::new(Vec::with_capacity(binary.len() / 2));
     let mut zip = zip::ZipWriter::new(&mut buf);

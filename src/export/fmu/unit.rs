@@ -64,7 +64,7 @@ struct ControllerRun {
 }
 
 enum Run {
-    Plant(PlantRun),
+    Plant(Box<PlantRun>),
     Controller(ControllerRun),
 }
 
@@ -434,13 +434,13 @@ impl Unit {
                         _ => {}
                     }
                 }
-                Ok(Run::Plant(PlantRun {
+                Ok(Run::Plant(Box::new(PlantRun {
                     plant,
                     integ,
                     limit: Vector3::from(scenario.sim.torque_limit),
                     x,
                     t: 0.0,
-                }))
+                })))
             }
             Part::Controller => {
                 let estimate = scenario.estimate_model()?;

@@ -770,7 +770,7 @@ pub fn parameter_table(vars: &[Variable], values: &[Value]) -> Result<Table> {
             .unwrap_or("rk4")
             .to_string();
         let keep = integrator_keys(&kind);
-        integ.retain(|k, _| keep.iter().any(|x| *x == &*k));
+        integ.retain(|k, _| keep.contains(&k));
     }
     Ok(t)
 }
