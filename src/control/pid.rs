@@ -167,10 +167,6 @@ impl Controller for Pid {
             }
         }
         self.integral = integral;
-        Ok(ControlOutput {
-            tau,
-            kp: g.kp,
-            kd: g.kd,
-        })
+        Ok(ControlOutput::with_gains(tau, g.kp, g.kd))
     }
 }
