@@ -128,21 +128,6 @@ fn type_name(t: Type) -> &'static str {
     }
 }
 
-/// The plant held at the torque `tau` from `t` to `t + h`, integrated by
-/// `integ` (which subdivides a step longer than its own).
-// TODO(step): the library's plant-stepping call replaces this once merged.
-fn advance_plant(
-    plant: &Plant,
-    integ: &mut Integrator,
-    t: f64,
-    h: f64,
-    x: &mut State,
-    tau: &Vector3<f64>,
-) -> Result<()> {
-    let mut f = |s: f64, state: &State| plant.derivative(s, state, tau);
-    integ.advance(&mut f, t, t + h, x)
-}
-
 impl Unit {
     /// A unit from its resources folder (the `resources/` of an unpacked
     /// FMU), refusing a GUID that is not the one of its own description.
@@ -502,8 +487,12 @@ impl Unit {
 
     fn write_controller_outputs(&mut self, o: &ControlOutput) {
         self.set3(cvr::TAU, &o.tau);
-        self.set3(cvr::KP, &o.kp);
-        self.set3(cvr::KD, &o.kd);
+        // Every law spw has reports its PD gains; one that did not would
+        // leave the gain outputs at their last values (0 at the start).
+        if let Some(g) = &o.gains {
+            self.set3(cvr::KP, &g.kp);
+            self.set3(cvr::KD, &g.kd);
+        }
         if let Some(Run::Controller(c)) = &mut self.run {
             c.fresh = true;
         }
@@ -571,17 +560,12 @@ impl Unit {
                     return Err(Error::Input("internal: the plant is not built".into()));
                 };
                 let tau = tau.zip_map(&p.limit, |u, l| u.clamp(-l, l));
-                let mut x = p.x;
                 let mut integ = p.integ.clone();
-                advance_plant(&p.plant, &mut integ, t, h, &mut x, &tau).map_err(|e| {
+                // The library's plant-stepping call: the torque held, the
+                // integrator subdividing the step as `spw simulate` does.
+                let x = p.plant.advance(&mut integ, t, &p.x, &tau, h).map_err(|e| {
                     Error::Input(format!("the plant between t = {t} s and {} s: {e}", t + h))
                 })?;
-                if !x.iter().all(|v| v.is_finite()) {
-                    return Err(Error::Numerical(format!(
-                        "the plant's state became non-finite between t = {t} s and {} s",
-                        t + h
-                    )));
-                }
                 let outputs = plant_outputs(p.plant.model.mechanism(), &x)
                     .map_err(|e| Error::Input(format!("the plant at t = {} s: {e}", t + h)))?;
                 p.x = x;
