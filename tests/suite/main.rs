@@ -8,6 +8,7 @@
 mod cli;
 mod control;
 mod dynamics;
+mod export;
 mod fuzzy;
 mod kinematics;
 mod regression;
