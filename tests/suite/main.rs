@@ -9,6 +9,7 @@ mod cli;
 mod control;
 mod dynamics;
 mod eval;
+mod export;
 mod fast_path;
 mod fuzz;
 mod fuzzy;
