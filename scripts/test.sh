@@ -14,7 +14,7 @@ cargo test --release
 # The Python package, the FMUs and MJCF, and the HTML report in a browser:
 # pytest in target/venv (set up here), over these folders (each must exist).
 python=$(scripts/setup-test-env.sh | tail -n 1)
-pytest_dirs=()
+pytest_dirs=(tests/browser)
 if [ ${#pytest_dirs[@]} -gt 0 ]; then
     "$python" -m pytest -q "${pytest_dirs[@]}"
 fi

@@ -204,6 +204,10 @@ pub fn compare(a: CompareArgs) -> Result<()> {
             "errors",
         )?;
     }
+    if figures_on {
+        let runs: Vec<_> = scenarios.iter().zip(&outputs).map(|((d, l, s), o)| (*d, *l, s, o)).collect();
+        dir.write("report.html", spw::report::html::compare_page(&base.name, &runs)?.as_bytes())?;
+    }
     let written = dir.commit()?;
     for ((sub, _, s), out) in scenarios.iter().zip(&outputs) {
         print_summary(s, out, &written.join(sub));

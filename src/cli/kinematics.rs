@@ -240,6 +240,8 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
         )?;
     }
     atomic_write(&a.out, csv.as_bytes())?;
+    let page = spw::report::html::workspace_page(&mech, samples.iter().copied(), n)?;
+    spw::report::html::write_page(&a.out.with_extension("html"), &page)?;
     let h = grid.spacing();
     let cell = h.x * h.y * h.z;
     let reachable: Vec<_> = samples.iter().filter(|s| s.reachable).collect();

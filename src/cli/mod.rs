@@ -23,6 +23,7 @@ mod eval;
 mod fuzzy;
 mod kinematics;
 mod model_error;
+mod report;
 mod simulate;
 mod study;
 
@@ -67,6 +68,8 @@ enum Command {
     Sweep(study::SweepArgs),
     /// Choose controller settings that minimise a study's [tune] objective over its draws.
     Tune(study::TuneArgs),
+    /// Rebuild report.html (3D view, interactive plots) from the files of a run or comparison.
+    Report(report::ReportArgs),
     /// Machine-readable interface: JSON Lines requests on stdin, one JSON reply per line on stdout.
     Eval,
 }
@@ -98,6 +101,7 @@ pub fn main() -> ExitCode {
         Command::Compare(a) => compare::compare(a),
         Command::Sweep(a) => study::sweep(a),
         Command::Tune(a) => study::tune(a),
+        Command::Report(a) => report::report(a),
         Command::Eval => eval::run(),
     };
     match result {

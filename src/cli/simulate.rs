@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spw::report::output::StagedDir;
-use spw::report::{figures, run};
+use spw::report::{figures, html, run};
 use spw::scenario::{RunOutput, Scenario};
 use spw::sim::Outcome;
 
@@ -132,6 +132,9 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let out = run_with_progress(&scenario, &scenario.name).context("running the scenario")?;
     let dir = StagedDir::new(&target)?;
     write_run_files(&dir.path(""), &scenario, &out, figures_on)?;
+    if figures_on && !out.result.rows.is_empty() {
+        dir.write("report.html", html::simulate_page(&scenario, &out)?.as_bytes())?;
+    }
     let written = dir.commit()?;
     print_summary(&scenario, &out, &written);
     if let Outcome::Stopped { message, .. } = &out.result.outcome {

@@ -2,6 +2,7 @@
 
 pub mod figures;
 pub mod font;
+pub mod html;
 pub mod output;
 pub mod plot;
 pub mod run;

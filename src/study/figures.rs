@@ -13,6 +13,9 @@ use super::record::{RunRecord, Status};
 use super::spec::value_text;
 use super::spec::{GridAxis, value_number};
 use super::summary::{CaseSummary, MetricInfo, Summary, metric, ranked_percentile};
+use serde_json::{Value, json};
+
+use crate::report::output::atomic_write;
 use crate::report::plot::{Distributions, Heatmap, save_distributions, save_heatmap};
 
 /// Most cases drawn side by side in one distribution figure.
@@ -48,6 +51,7 @@ pub fn write_figures(
 ) -> Result<(Vec<String>, Vec<String>)> {
     let mut stems = Vec::new();
     let mut notes = Vec::new();
+    let mut page_heatmaps: Vec<Value> = Vec::new();
     let n_ctl = m.controllers.len();
     let metrics: Vec<&MetricInfo> = m
         .report
@@ -179,6 +183,24 @@ pub fn write_figures(
                             values: cells,
                         };
                         let stem = format!("heatmap_{}_{}", info.key, slug(&ctl.label));
+                        let text = |axis: &[f64], idx: &[usize]| -> Vec<String> {
+                            idx.iter().map(|&i| format!("{}", axis[i])).collect()
+                        };
+                        let rows: Vec<Vec<Option<f64>>> = h
+                            .values
+                            .chunks(ox.len())
+                            .map(|r| r.iter().map(|v| v.is_finite().then_some(*v)).collect())
+                            .collect();
+                        page_heatmaps.push(json!({
+                            "key": stem,
+                            "title": h.title,
+                            "x_title": m.grid[0].path,
+                            "y_title": m.grid[1].path,
+                            "value_title": h.value_label,
+                            "x": text(&axes[0], &ox),
+                            "y": text(&axes[1], &oy),
+                            "z": rows,
+                        }));
                         save_heatmap(&h, dir, &stem)?;
                         stems.push(stem);
                     }
@@ -191,7 +213,133 @@ pub fn write_figures(
             m.grid.len()
         ));
     }
+    let page = sweep_page(m, records, &metrics, page_heatmaps)?;
+    atomic_write(&dir.join("report.html"), page.as_bytes())?;
     Ok((stems, notes))
+}
+
+/// Most cases shown as box plots on the page.
+const MAX_PAGE_BOXES: usize = 400;
+
+/// The study's `report.html`: per metric the distribution of each case, and
+/// where the controllers ran on the same draws, the paired differences to the
+/// first controller (one value per draw); the heat maps on a log colour scale.
+fn sweep_page(
+    m: &Manifest,
+    records: &[RunRecord],
+    metrics: &[&MetricInfo],
+    heatmaps: Vec<Value>,
+) -> Result<String> {
+    let n_ctl = m.controllers.len();
+    let cases = m.case_count().min(MAX_PAGE_BOXES);
+    // value[case][draw] of the completed runs, display units.
+    let by_case = |info: &MetricInfo| -> Vec<Vec<Option<f64>>> {
+        let draws = m.draws.unwrap_or(1).max(1);
+        let mut v = vec![vec![None; draws]; m.case_count()];
+        for r in records.iter().filter(|r| r.status == Status::Completed) {
+            let case = r.grid_point * n_ctl + r.controller;
+            if let (Some(slot), Some(x)) = (
+                v.get_mut(case).and_then(|c| c.get_mut(r.draw)),
+                info.value(&r.metrics),
+            ) {
+                *slot = Some(x * info.scale);
+            }
+        }
+        v
+    };
+    let grid_text = |g: usize| -> String {
+        let mut rest = g;
+        let mut parts = Vec::new();
+        for axis in m.grid.iter().rev() {
+            let i = rest % axis.values.len();
+            rest /= axis.values.len();
+            parts.push(match value_number(&axis.values[i]) {
+                Some(x) => format!("{}={x}", axis.path),
+                None => format!("{}={}", axis.path, value_text(&axis.values[i])),
+            });
+        }
+        parts.reverse();
+        parts.join(", ")
+    };
+    let case_label = |case: usize| -> String {
+        let (g, c) = (case / n_ctl, case % n_ctl);
+        match (m.grid.is_empty(), n_ctl > 1) {
+            (true, _) => m.controllers[c].label.clone(),
+            (false, true) => format!("{}: {}", m.controllers[c].label, grid_text(g)),
+            (false, false) => grid_text(g),
+        }
+    };
+    let mut metric_json = Vec::new();
+    for info in metrics {
+        let v = by_case(info);
+        let boxes: Vec<Value> = (0..cases)
+            .map(|case| {
+                json!({
+                    "label": case_label(case),
+                    "controller": case % n_ctl,
+                    "values": v[case].iter().flatten().collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        // Paired: the same draw under controller c and controller 0.
+        let mut paired = Vec::new();
+        if n_ctl > 1 && m.draws.is_some() {
+            for case in (0..cases).filter(|c| c % n_ctl != 0) {
+                let first = case - case % n_ctl;
+                let d: Vec<f64> = v[case]
+                    .iter()
+                    .zip(&v[first])
+                    .filter_map(|(a, b)| Some((*a)? - (*b)?))
+                    .collect();
+                let g = case / n_ctl;
+                let at = if m.grid.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", grid_text(g))
+                };
+                paired.push(json!({
+                    "label": format!(
+                        "{} − {}{at}",
+                        m.controllers[case % n_ctl].label, m.controllers[0].label
+                    ),
+                    "values": d,
+                }));
+            }
+        }
+        let all_positive = v.iter().flatten().flatten().all(|x| *x > 0.0);
+        let spread = {
+            let vals: Vec<f64> = v.iter().flatten().flatten().copied().collect();
+            let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = vals.iter().copied().fold(0.0f64, f64::max);
+            hi / lo
+        };
+        metric_json.push(json!({
+            "key": info.key,
+            "title": info.title,
+            "unit": info.unit,
+            "log": all_positive && spread > 30.0,
+            "cases": boxes,
+            "paired": paired,
+        }));
+    }
+    let note = format!(
+        "{} runs: {}{}.",
+        records.len(),
+        draws_text(m),
+        if m.case_count() > MAX_PAGE_BOXES {
+            format!(", the first {MAX_PAGE_BOXES} of {} cases shown", m.case_count())
+        } else {
+            String::new()
+        }
+    );
+    let data = json!({
+        "kind": "sweep",
+        "title": m.study,
+        "note": note,
+        "metrics": metric_json,
+        "heatmaps": heatmaps,
+    });
+    Ok(crate::report::html::page(&format!("spw sweep: {}", m.study), &data))
 }
 
 /// A box's label: the controller (when there are several) and the grid

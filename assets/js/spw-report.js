@@ -1,0 +1,436 @@
+// spw report page: builds the views from the JSON that spw embedded in
+// <script id="spw-data">. Every number drawn is spw's own (computed in Rust);
+// this script decodes, lays out and looks up, nothing more. The hooks it keeps
+// up to date (data-time, data-platform-position, data-run) are a contract:
+// docs/report.md.
+"use strict";
+(function () {
+  const DATA = JSON.parse(document.getElementById("spw-data").textContent);
+  const app = document.getElementById("app");
+  const COLOURS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"];
+  const CONFIG = { displaylogo: false, scrollZoom: true, responsive: true };
+  const FONT = { family: "DejaVu Sans, Verdana, sans-serif", size: 12 };
+
+  function f32(b64) {
+    const bin = atob(b64);
+    const bytes = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+    return new Float32Array(bytes.buffer);
+  }
+
+  function el(tag, attrs, children) {
+    const e = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (k === "text") e.textContent = v;
+      else e.setAttribute(k, v);
+    }
+    for (const c of children || []) e.appendChild(c);
+    return e;
+  }
+
+  function fmt(v, scale, digits) {
+    return v === null || v === undefined ? "never" : (v * scale).toFixed(digits);
+  }
+
+  // Log-axis ticks on a colour bar: decades and 2, 5 between, as real values.
+  function logTicks(lo, hi) {
+    const vals = [], text = [];
+    for (let d = Math.floor(lo) - 1; d <= Math.ceil(hi) + 1; d++) {
+      for (const m of [1, 2, 5]) {
+        const v = Math.log10(m) + d;
+        if (v >= lo - 1e-9 && v <= hi + 1e-9) {
+          vals.push(v);
+          text.push(String(Number((m * Math.pow(10, d)).toPrecision(3))));
+        }
+      }
+    }
+    if (vals.length < 2) {
+      vals.splice(0, vals.length, lo, hi);
+      text.splice(0, text.length, Math.pow(10, lo).toPrecision(3), Math.pow(10, hi).toPrecision(3));
+    }
+    return { tickvals: vals, ticktext: text };
+  }
+
+  function markReady() {
+    document.body.setAttribute("data-ready", "1");
+  }
+
+  // ------------------------------------------------------------- runs
+
+  function runsPage() {
+    const runs = DATA.runs.map((r) => {
+      const times = r.t_text.split(";");
+      return {
+        name: r.name,
+        label: r.label,
+        summary: r.summary,
+        stopped: r.stopped,
+        mech: r.mechanism,
+        times: times,
+        tnum: times.map(Number),
+        pos: r.p_text.split(";"),
+        frames: f32(r.frames),
+        ref: f32(r.ref_path),
+        traceT: f32(r.trace_t),
+      };
+    });
+    app.appendChild(summaryTable(runs));
+    const row = el("div", { class: "row" });
+    const view = el("div", { class: "view3d", id: "view3d" });
+    const side = el("div", { class: "panel" });
+    row.appendChild(view);
+    row.appendChild(side);
+    app.appendChild(row);
+
+    const t0 = runs[0].tnum[0];
+    const t1 = Math.max(...runs.map((r) => r.tnum[r.tnum.length - 1]));
+    const slider = el("input", {
+      type: "range", id: "time", "aria-label": "time", min: String(t0), max: String(t1),
+      step: "any", value: String(t0),
+    });
+    const label = el("label", { for: "time", text: "time" });
+    const play = el("button", { id: "play", type: "button", text: "Play" });
+    const speed = el("select", { id: "speed", "aria-label": "speed" });
+    for (const s of [0.1, 0.25, 0.5, 1, 2, 5]) {
+      const o = el("option", { value: String(s), text: s + "×" });
+      if (s === 1) o.selected = true;
+      speed.appendChild(o);
+    }
+    const tShow = el("span", { class: "state", id: "time-text" });
+    side.appendChild(el("div", { class: "controls" }, [play, el("span", { text: "speed" }), speed]));
+    side.appendChild(el("div", { class: "controls" }, [label, slider, tShow]));
+    const states = runs.map((r, i) => {
+      const s = el("div", { class: "state", "data-run": r.name });
+      const swatch = el("span", { text: "■ ", style: "color:" + COLOURS[i % 7] });
+      side.appendChild(el("div", {}, [swatch, el("span", { text: r.label + ": " }), s]));
+      return s;
+    });
+    if (runs.length > 1) {
+      side.appendChild(el("p", { text: "The first run is drawn solid, the others ghosted; click a name in the 3D view's legend to hide a run." }));
+    }
+    for (const r of runs) {
+      if (r.stopped) {
+        side.appendChild(el("p", { class: "stopped", text: r.label + " stopped at t = " + r.stopped.t + " s: " + r.stopped.message }));
+      }
+    }
+
+    // The 3D mechanism: fixed base, then per run its moving parts.
+    const traces = [];
+    const mech = runs[0].mech;
+    const B = mech.base_joints.map((b) => b.map((v) => v * 1e3));
+    traces.push({
+      type: "scatter3d", mode: "lines+markers", name: "base and actuated joints",
+      x: [B[0][0], B[1][0], B[2][0], B[0][0]], y: [B[0][1], B[1][1], B[2][1], B[0][1]],
+      z: [B[0][2], B[1][2], B[2][2], B[0][2]],
+      line: { color: "#555", width: 6 }, marker: { size: 6, color: "#333", symbol: "square" },
+      hoverinfo: "name",
+    });
+    const r0 = runs[0];
+    const nRef = r0.ref.length / 3;
+    const refX = [], refY = [], refZ = [];
+    for (let k = 0; k < nRef; k++) {
+      refX.push(r0.ref[3 * k] * 1e3); refY.push(r0.ref[3 * k + 1] * 1e3); refZ.push(r0.ref[3 * k + 2] * 1e3);
+    }
+    traces.push({
+      type: "scatter3d", mode: "lines", name: "reference path", x: refX, y: refY, z: refZ,
+      line: { color: "#000", width: 2, dash: "dash" }, hoverinfo: "name",
+    });
+    const moving = []; // per run: indices of its traces
+    runs.forEach((r, i) => {
+      const c = COLOURS[i % 7];
+      const ghost = i > 0 ? 0.45 : 1.0;
+      const g = r.name;
+      const base = traces.length;
+      const common = { type: "scatter3d", legendgroup: g, opacity: ghost, hoverinfo: "name" };
+      traces.push(Object.assign({}, common, { mode: "lines", name: r.label + ": master links", line: { color: c, width: 8 } }));
+      traces.push(Object.assign({}, common, { mode: "lines", name: r.label + ": driven links", line: { color: c, width: 5 }, showlegend: false }));
+      traces.push(Object.assign({}, common, { mode: "markers", name: r.label + ": spherical joints", marker: { size: 5, color: c, line: { color: "#000", width: 1 } }, showlegend: false }));
+      traces.push(Object.assign({}, common, { mode: "lines+markers", name: r.label + ": platform", line: { color: "#222", width: 5 }, marker: { size: 3, color: "#222" }, showlegend: false }));
+      traces.push({ type: "mesh3d", name: r.label + ": platform", legendgroup: g, opacity: 0.35 * ghost, color: c, i: [0], j: [1], k: [2], x: [0, 0, 0], y: [0, 0, 0], z: [0, 0, 0], hoverinfo: "skip" });
+      for (const [a, col] of [[0, "#d62728"], [1, "#2ca02c"], [2, "#1f77b4"]]) {
+        traces.push(Object.assign({}, common, { mode: "lines", name: r.label + ": platform " + "xyz"[a] + " axis", line: { color: col, width: 6 }, showlegend: false }));
+      }
+      traces.push(Object.assign({}, common, { mode: "lines", name: r.label + ": travelled path", line: { color: c, width: 3 }, showlegend: false }));
+      moving.push(base);
+    });
+    const span = 1e3 * (mech.link + mech.radius);
+    const layout3d = {
+      font: FONT, margin: { l: 0, r: 0, t: 30, b: 0 }, uirevision: "keep",
+      title: { text: "the wrist (mm), drag to orbit, right-drag to pan, wheel to zoom" },
+      legend: { x: 0, y: 1, bgcolor: "rgba(255,255,255,0.7)" },
+      scene: {
+        aspectmode: "data",
+        xaxis: { title: { text: "x [mm]" }, range: [-span, span] },
+        yaxis: { title: { text: "y [mm]" }, range: [-span, span] },
+        zaxis: { title: { text: "z [mm]" }, range: [-10, 1.1 * span] },
+        aspectratio: { x: 1, y: 1, z: 1 },
+        camera: { eye: { x: 1.5, y: -1.5, z: 0.9 } },
+      },
+    };
+    layout3d.scene.aspectmode = "manual";
+    layout3d.scene.aspectratio = { x: 1, y: 1, z: (1.1 * span + 10) / (2 * span) };
+
+    const plotDivs = [];
+    let current = t0;
+
+    function nearest(r, t) {
+      const a = r.tnum;
+      let lo = 0, hi = a.length - 1;
+      if (t <= a[0]) return 0;
+      if (t >= a[hi]) return hi;
+      while (hi - lo > 1) {
+        const mid = (lo + hi) >> 1;
+        if (a[mid] <= t) lo = mid; else hi = mid;
+      }
+      return t - a[lo] <= a[hi] - t ? lo : hi;
+    }
+
+    function frameUpdate() {
+      const upd = { x: [], y: [], z: [] };
+      const idx = [];
+      const push = (i, xs, ys, zs) => { idx.push(i); upd.x.push(xs); upd.y.push(ys); upd.z.push(zs); };
+      runs.forEach((r, ri) => {
+        const k = nearest(r, current);
+        const f = r.frames.subarray(30 * k, 30 * k + 30);
+        const v = (o) => [f[o] * 1e3, f[o + 1] * 1e3, f[o + 2] * 1e3];
+        const S = [v(0), v(3), v(6)], D = [v(9), v(12), v(15)], p = v(18);
+        const seg = (a, b) => {
+          const xs = [], ys = [], zs = [];
+          for (let i = 0; i < 3; i++) {
+            xs.push(a[i][0], b[i][0], null); ys.push(a[i][1], b[i][1], null); zs.push(a[i][2], b[i][2], null);
+          }
+          return [xs, ys, zs];
+        };
+        const m = moving[ri];
+        push(m, ...seg(B, S));
+        push(m + 1, ...seg(S, D));
+        push(m + 2, S.map((s) => s[0]), S.map((s) => s[1]), S.map((s) => s[2]));
+        push(m + 3, [D[0][0], D[1][0], D[2][0], D[0][0]], [D[0][1], D[1][1], D[2][1], D[0][1]], [D[0][2], D[1][2], D[2][2], D[0][2]]);
+        push(m + 4, D.map((d) => d[0]), D.map((d) => d[1]), D.map((d) => d[2]));
+        const len = 0.6 * r.mech.radius * 1e3;
+        for (let a = 0; a < 3; a++) {
+          const o = 21 + 3 * a;
+          push(m + 5 + a, [p[0], p[0] + len * f[o]], [p[1], p[1] + len * f[o + 1]], [p[2], p[2] + len * f[o + 2]]);
+        }
+        const xs = [], ys = [], zs = [];
+        for (let j = 0; j <= k; j++) {
+          xs.push(r.frames[30 * j + 18] * 1e3); ys.push(r.frames[30 * j + 19] * 1e3); zs.push(r.frames[30 * j + 20] * 1e3);
+        }
+        push(m + 8, xs, ys, zs);
+        states[ri].setAttribute("data-time", r.times[k]);
+        states[ri].setAttribute("data-platform-position", r.pos[k]);
+        states[ri].textContent = "t = " + r.times[k] + " s, p = [" +
+          r.pos[k].split(" ").map((s) => (Number(s) * 1e3).toFixed(4)).join(", ") + "] mm";
+      });
+      tShow.textContent = "t = " + runs[0].times[nearest(runs[0], current)] + " s";
+      Plotly.restyle(view, upd, idx);
+    }
+
+    function cursorUpdate() {
+      for (const d of plotDivs) {
+        if (d.layout) Plotly.relayout(d, { "shapes[0].x0": current, "shapes[0].x1": current });
+      }
+    }
+
+    let lastCursor = 0;
+    function setTime(t, fromPlay) {
+      current = Math.min(Math.max(t, t0), t1);
+      frameUpdate();
+      const now = performance.now();
+      if (!fromPlay || now - lastCursor > 150) {
+        lastCursor = now;
+        cursorUpdate();
+      }
+    }
+
+    slider.addEventListener("input", () => setTime(Number(slider.value), false));
+    slider.addEventListener("change", () => setTime(Number(slider.value), false));
+
+    let playing = false, lastWall = 0;
+    function tick(now) {
+      if (!playing) return;
+      const dt = (now - lastWall) / 1000;
+      lastWall = now;
+      let t = current + dt * Number(speed.value);
+      if (t >= t1) { t = t1; stop(); }
+      slider.value = String(t);
+      setTime(t, true);
+      if (playing) requestAnimationFrame(tick);
+    }
+    function stop() { playing = false; play.textContent = "Play"; cursorUpdate(); }
+    play.addEventListener("click", () => {
+      if (playing) { stop(); return; }
+      if (current >= t1) current = t0;
+      playing = true;
+      play.textContent = "Pause";
+      lastWall = performance.now();
+      requestAnimationFrame(tick);
+    });
+
+    Plotly.newPlot(view, traces, layout3d, CONFIG).then(() => {
+      setTime(t0, false);
+      markReady();
+    });
+
+    // The 2D plots, drawn after the 3D view so the page is usable at once.
+    const grid = el("div", { class: "plots" });
+    app.appendChild(el("h2", { text: "Plots (drag to zoom, double-click to reset, click a legend entry to hide a trace)" }));
+    app.appendChild(grid);
+    const stopShapes = runs.filter((r) => r.stopped).map((r) => ({
+      type: "line", xref: "x", yref: "paper", x0: r.stopped.t, x1: r.stopped.t, y0: 0, y1: 1,
+      line: { color: "#b00020", width: 2, dash: "dot" },
+    }));
+    const specs = DATA.plots;
+    const drawPlot = (i) => {
+      if (i >= specs.length) return;
+      const s = specs[i];
+      const div = el("div", { class: "plot", id: "plot-" + s.id });
+      grid.appendChild(el("div", { class: "panel" }, [div]));
+      const data = s.traces.map((tr, k) => ({
+        type: "scatter", mode: "lines", name: tr.name, x: runs[tr.run].traceT, y: f32(tr.y),
+        line: { dash: tr.dash, width: 1.8, color: tr.group === "desired" ? "#000" : COLOURS[(runs.length > 1 ? tr.run : k) % 7] },
+        legendgroup: tr.group || undefined,
+        hovertemplate: "%{y:.6g}<extra>" + tr.name + "</extra>",
+      }));
+      const layout = {
+        font: FONT, title: { text: s.title, font: { size: 14 } }, margin: { l: 70, r: 20, t: 40, b: 45 },
+        xaxis: { title: { text: "time t [s]" } },
+        yaxis: { title: { text: s.y_title }, type: s.log ? "log" : "linear", exponentformat: "power" },
+        hovermode: "x unified", legend: { orientation: "h", y: -0.22 },
+        shapes: [{ type: "line", xref: "x", yref: "paper", x0: current, x1: current, y0: 0, y1: 1, line: { color: "#888", width: 1.5 } }].concat(stopShapes),
+      };
+      if (s.log) {
+        layout.updatemenus = [{
+          type: "buttons", direction: "right", x: 1, y: 1.18, xanchor: "right", showactive: true, active: 0,
+          buttons: [
+            { label: "log", method: "relayout", args: [{ "yaxis.type": "log" }] },
+            { label: "linear", method: "relayout", args: [{ "yaxis.type": "linear" }] },
+          ],
+        }];
+      }
+      Plotly.newPlot(div, data, layout, CONFIG).then(() => {
+        plotDivs.push(div);
+        if (i + 1 === specs.length) document.body.setAttribute("data-plots-ready", "1");
+        setTimeout(() => drawPlot(i + 1), 0);
+      });
+    };
+    setTimeout(() => drawPlot(0), 0);
+    if (DATA.fuzzy) fuzzyViews(DATA.fuzzy, runs, () => current);
+  }
+
+  function summaryTable(runs) {
+    const head = ["run", "status", "RMS task error [mm]", "max task error [mm]", "final task error [mm]",
+      "settling time [s]", "RMS after settling [mm]", "peak torque [N m]", "control energy [N² m² s]"];
+    const t = el("table", {}, [el("tr", {}, head.map((h) => el("th", { text: h })))]);
+    for (const r of runs) {
+      const m = r.summary;
+      const cells = [r.label, m.status, fmt(m.rms_task_error, 1e3, 4), fmt(m.max_task_error, 1e3, 4),
+        fmt(m.final_task_error, 1e3, 4), fmt(m.settling_time, 1, 4), fmt(m.settled_rms_task_error, 1e3, 4),
+        fmt(m.peak_torque, 1, 4), fmt(m.control_energy, 1, 6)];
+      t.appendChild(el("tr", {}, cells.map((c) => el("td", { text: String(c) }))));
+    }
+    return el("div", { class: "panel" }, [t]);
+  }
+
+  function fuzzyViews() {}
+
+  // ------------------------------------------------------------- sweep
+
+  function sweepPage() {
+    const grid = el("div", { class: "plots" });
+    app.appendChild(el("p", { text: DATA.note }));
+    app.appendChild(grid);
+    const plot = (id, data, layout) => {
+      const div = el("div", { class: "plot", id: id, style: "height: 420px" });
+      grid.appendChild(el("div", { class: "panel" }, [div]));
+      return Plotly.newPlot(div, data, Object.assign({ font: FONT, margin: { l: 70, r: 20, t: 50, b: 110 } }, layout), CONFIG);
+    };
+    const jobs = [];
+    for (const m of DATA.metrics) {
+      const boxes = m.cases.map((c, i) => ({
+        type: "box", name: c.label, y: c.values, boxpoints: c.values.length <= 200 ? "all" : "outliers",
+        jitter: 0.4, pointpos: 0, marker: { size: 3, color: COLOURS[c.controller % 7] },
+        line: { color: COLOURS[c.controller % 7] }, hovertemplate: "%{y:.6g}<extra>" + c.label + "</extra>",
+      }));
+      jobs.push(() => plot("dist-" + m.key, boxes, {
+        title: { text: m.title + " per case (box: 25-75 %, whiskers: 1.5 IQR)", font: { size: 14 } },
+        yaxis: { title: { text: m.title + " [" + m.unit + "]" }, type: m.log ? "log" : "linear" },
+        showlegend: false, xaxis: { automargin: true, tickangle: -30 },
+      }));
+      if (m.paired && m.paired.length) {
+        const diff = m.paired.map((c, i) => ({
+          type: "box", name: c.label, y: c.values, boxpoints: c.values.length <= 200 ? "all" : "outliers",
+          jitter: 0.4, pointpos: 0, marker: { size: 3, color: COLOURS[(i + 1) % 7] },
+          hovertemplate: "%{y:.6g}<extra>" + c.label + "</extra>",
+        }));
+        jobs.push(() => plot("paired-" + m.key, diff, {
+          title: { text: m.title + ": paired difference, same draws", font: { size: 14 } },
+          yaxis: { title: { text: "difference [" + m.unit + "]" }, zeroline: true },
+          showlegend: false, xaxis: { automargin: true, tickangle: -30 },
+        }));
+      }
+    }
+    for (const h of DATA.heatmaps) {
+      const positive = h.z.every((row) => row.every((v) => v === null || v > 0));
+      const z = h.z.map((row) => row.map((v) => (v === null ? null : positive ? Math.log10(v) : v)));
+      const flat = z.flat().filter((v) => v !== null);
+      const cb = { title: { text: h.value_title + (positive ? " (log scale)" : "") } };
+      if (positive && flat.length) Object.assign(cb, logTicks(Math.min(...flat), Math.max(...flat)));
+      jobs.push(() => plot("heatmap-" + h.key, [{
+        type: "heatmap", x: h.x, y: h.y, z: z, customdata: h.z, colorscale: "Viridis", colorbar: cb,
+        hovertemplate: h.x_title + " %{x}<br>" + h.y_title + " %{y}<br>%{customdata:.6g}<extra></extra>",
+        xgap: 1, ygap: 1,
+      }], {
+        title: { text: h.title, font: { size: 14 } },
+        xaxis: { title: { text: h.x_title }, type: "category" },
+        yaxis: { title: { text: h.y_title }, type: "category" },
+      }));
+    }
+    const next = (i) => {
+      if (i >= jobs.length) { markReady(); return; }
+      jobs[i]().then(() => setTimeout(() => next(i + 1), 0));
+    };
+    next(0);
+  }
+
+  // ------------------------------------------------------------- workspace
+
+  function workspacePage() {
+    app.appendChild(el("p", { text: DATA.note }));
+    const div = el("div", { class: "view3d", id: "view3d", style: "width: 100%; height: 780px" });
+    app.appendChild(el("div", { class: "panel" }, [div]));
+    const P = f32(DATA.points), C = f32(DATA.cond), Q = f32(DATA.path);
+    const xs = [], ys = [], zs = [], cs = [];
+    for (let i = 0; i < C.length; i++) {
+      xs.push(P[3 * i]); ys.push(P[3 * i + 1]); zs.push(P[3 * i + 2]); cs.push(Math.log10(C[i]));
+    }
+    const px = [], py = [], pz = [];
+    for (let i = 0; i < Q.length / 3; i++) { px.push(Q[3 * i]); py.push(Q[3 * i + 1]); pz.push(Q[3 * i + 2]); }
+    const B = DATA.mechanism.base_joints.map((b) => b.map((v) => v * 1e3));
+    B.push(B[0]);
+    let lo = Infinity, hi = -Infinity;
+    for (const c of cs) { lo = Math.min(lo, c); hi = Math.max(hi, c); }
+    const bar = Object.assign({ title: { text: "cond J (log scale)" } }, logTicks(lo, hi));
+    Plotly.newPlot(div, [
+      {
+        type: "scatter3d", mode: "markers", name: "reachable grid points", x: xs, y: ys, z: zs,
+        marker: { size: 2.5, color: cs, colorscale: "Viridis", cmin: lo, cmax: hi, colorbar: bar, opacity: 0.6 },
+        customdata: Array.from(C), hovertemplate: "(%{x:.2f}, %{y:.2f}, %{z:.2f}) mm<br>cond J %{customdata:.4g}<extra></extra>",
+      },
+      { type: "scatter3d", mode: "lines", name: "the paper's path", x: px, y: py, z: pz, line: { color: "#d62728", width: 7 } },
+      {
+        type: "scatter3d", mode: "lines+markers", name: "base and actuated joints",
+        x: B.map((b) => b[0]), y: B.map((b) => b[1]), z: B.map((b) => b[2]),
+        line: { color: "#555", width: 6 }, marker: { size: 5, color: "#333", symbol: "square" },
+      },
+    ], {
+      font: FONT, margin: { l: 0, r: 0, t: 30, b: 0 }, legend: { x: 0, y: 1 },
+      title: { text: DATA.title },
+      scene: { aspectmode: "data", xaxis: { title: { text: "x [mm]" } }, yaxis: { title: { text: "y [mm]" } }, zaxis: { title: { text: "z [mm]" } } },
+    }, CONFIG).then(markReady);
+  }
+
+  if (DATA.kind === "runs") runsPage();
+  else if (DATA.kind === "sweep") sweepPage();
+  else if (DATA.kind === "workspace") workspacePage();
+})();
