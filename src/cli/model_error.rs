@@ -83,12 +83,14 @@ pub fn model_error(a: ModelErrorArgs) -> Result<()> {
                     series("g", |s| s.gravity),
                     series("tau = M qdd + c + g", |s| s.torque),
                 ],
+                ..Panel::default()
             },
             Panel {
                 title: "relative error of c = C(q, qd) qd".into(),
                 x_label: "time t [s]".into(),
                 y_label: "relative error [%]".into(),
                 series: vec![series("c", |s| s.velocity_product)],
+                ..Panel::default()
             },
         ],
         width: 1000,

@@ -74,8 +74,12 @@ pub fn write_run_files(
         (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
     )?;
     if figures_on && !out.result.rows.is_empty() {
-        let who = format!("{controller} ({})", scenario.name);
-        figures::write_run_figures(dir, &out.result.rows, &who, out.gain_units)?;
+        let who = figures::run_title(scenario, controller);
+        let stop = match &out.result.outcome {
+            Outcome::Stopped { t, message, .. } => Some((*t, message.as_str())),
+            Outcome::Completed => None,
+        };
+        figures::write_run_figures(dir, &out.result.rows, &who, out.gain_units, stop)?;
     }
     Ok(())
 }

@@ -154,6 +154,7 @@ pub fn save_figures(
                 x,
                 y,
                 values,
+                ..Heatmap::default()
             };
             save_heatmap(&h, &dir, &stem)?;
         } else {

@@ -1,10 +1,16 @@
 //! The figures of a run (the paper's Fig. 7-12) and of a comparison.
+//!
+//! Every series stays visible where curves coincide (the plot module gives
+//! the solid ones decreasing widths and dash patterns, references on top);
+//! errors, which fall over decades as a run settles, are drawn on a log
+//! axis; gain figures exist only for controllers whose gains change, with a
+//! panel zoomed on the transient; a run that stopped is marked where it stopped.
 
 use std::path::Path;
 
 use anyhow::Result;
 
-use super::plot::{Figure, Panel, Series, save_figure};
+use super::plot::{Figure, Mark, Panel, Series, save_figure};
 use crate::sim::LogRow;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -29,6 +35,14 @@ fn panel(title: impl Into<String>, y_label: impl Into<String>, series: Vec<Serie
         x_label: "time t [s]".into(),
         y_label: y_label.into(),
         series,
+        ..Panel::default()
+    }
+}
+
+fn log_panel(title: impl Into<String>, y_label: impl Into<String>, series: Vec<Series>) -> Panel {
+    Panel {
+        log_y: true,
+        ..panel(title, y_label, series)
     }
 }
 
@@ -41,6 +55,19 @@ fn figure(title: String, panels: Vec<Panel>) -> Figure {
     }
 }
 
+/// Marks `stop` (time and reason) on every panel.
+fn mark_stop(mut fig: Figure, stop: Option<(f64, &str)>) -> Figure {
+    if let Some((t, why)) = stop {
+        for p in &mut fig.panels {
+            p.marks.push(Mark {
+                x: t,
+                label: format!("stopped at {t} s: {why}"),
+            });
+        }
+    }
+    fig
+}
+
 /// Task-space tracking: desired and actual x, y, z (the paper's Fig. 7 and 9).
 pub fn tracking(rows: &[LogRow], who: &str) -> Figure {
     let panels = (0..3)
@@ -49,13 +76,13 @@ pub fn tracking(rows: &[LogRow], who: &str) -> Figure {
                 format!("platform centre {}", AXES[k]),
                 format!("{} [mm]", AXES[k]),
                 vec![
+                    series(format!("{} actual", AXES[k]), rows, |r| r.p[k] * 1e3, false),
                     series(
                         format!("{} desired", AXES[k]),
                         rows,
                         |r| r.p_ref[k] * 1e3,
                         true,
                     ),
-                    series(format!("{} actual", AXES[k]), rows, |r| r.p[k] * 1e3, false),
                 ],
             )
         })
@@ -63,7 +90,8 @@ pub fn tracking(rows: &[LogRow], who: &str) -> Figure {
     figure(format!("Task-space tracking, {who}"), panels)
 }
 
-/// Tracking error: task error, its components and the joint errors (the paper's Fig. 8 and 10).
+/// Tracking error: task error (log axis), its components and the joint
+/// errors (the paper's Fig. 8 and 10).
 pub fn tracking_error(rows: &[LogRow], who: &str) -> Figure {
     let components = (0..3)
         .map(|k| {
@@ -88,8 +116,8 @@ pub fn tracking_error(rows: &[LogRow], who: &str) -> Figure {
     figure(
         format!("Tracking error, {who}"),
         vec![
-            panel(
-                "task error |p_ref - p|",
+            log_panel(
+                "task error |p_ref - p| (log scale)",
                 "task error [mm]",
                 vec![series("|p_ref - p|", rows, |r| r.task_error * 1e3, false)],
             ),
@@ -99,14 +127,48 @@ pub fn tracking_error(rows: &[LogRow], who: &str) -> Figure {
     )
 }
 
-/// The gains used at every step (the paper's Fig. 11 for K_P, Fig. 12 for K_D).
+/// Whether any gain changes during the run (PID and PD runs hold theirs).
+pub fn gains_change(rows: &[LogRow]) -> bool {
+    rows.first()
+        .is_some_and(|r0| rows.iter().any(|r| r.kp != r0.kp || r.kd != r0.kd))
+}
+
+/// The end of the gains' transient: the first time after which every gain
+/// stays within 2 % of its range from its final value, times 1.5 (at least
+/// 20 control steps), capped at the run's end.
+pub fn gain_transient_end(rows: &[LogRow]) -> f64 {
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+        return 0.0;
+    };
+    let mut settled = first.t;
+    for j in 0..6 {
+        let g = |r: &LogRow| if j < 3 { r.kp[j] } else { r.kd[j - 3] };
+        let (lo, hi) = rows
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+                (a.min(g(r)), b.max(g(r)))
+            });
+        let band = 0.02 * (hi - lo);
+        let end = g(last);
+        if let Some(r) = rows.iter().rev().find(|r| (g(r) - end).abs() > band) {
+            settled = settled.max(r.t);
+        }
+    }
+    let step = rows.get(1).map_or(0.0, |r| r.t - first.t);
+    (first.t + 1.5 * (settled - first.t))
+        .max(first.t + 20.0 * step)
+        .min(last.t)
+}
+
+/// The gains used at every step (the paper's Fig. 11 for K_P, Fig. 12 for
+/// K_D): the transient, zoomed, above the whole run.
 pub fn gains(rows: &[LogRow], who: &str, derivative: bool, unit: &str) -> Figure {
     let (name, pick): (&str, fn(&LogRow, usize) -> f64) = if derivative {
         ("K_D", |r, i| r.kd[i])
     } else {
         ("K_P", |r, i| r.kp[i])
     };
-    let s = (0..3)
+    let s: Vec<Series> = (0..3)
         .map(|i| {
             series(
                 format!("{name} joint {}", i + 1),
@@ -116,31 +178,63 @@ pub fn gains(rows: &[LogRow], who: &str, derivative: bool, unit: &str) -> Figure
             )
         })
         .collect();
+    let t0 = rows.first().map_or(0.0, |r| r.t);
+    let t1 = gain_transient_end(rows);
+    let zoom = Panel {
+        x_range: Some((t0, t1)),
+        ..panel(
+            format!("{name} per joint, the transient (first {t1:.3} s)"),
+            format!("{name} [{unit}]"),
+            s.clone(),
+        )
+    };
     figure(
         format!("{name} over time, {who}"),
-        vec![panel(
-            format!("{name} per joint"),
-            format!("{name} [{unit}]"),
-            s,
-        )],
+        vec![
+            zoom,
+            panel(
+                format!("{name} per joint, the whole run"),
+                format!("{name} [{unit}]"),
+                s,
+            ),
+        ],
     )
 }
 
-/// Writes the four figures of a run into `dir`.
+/// Writes the figures of a run into `dir`: tracking and tracking error, and
+/// the gain figures for a controller whose gains change. `stop` (time,
+/// reason) marks where a stopped run stopped. Returns the stems written.
 pub fn write_run_figures(
     dir: &Path,
     rows: &[LogRow],
     who: &str,
     gain_units: (&str, &str),
-) -> Result<()> {
-    save_figure(&tracking(rows, who), dir, "tracking")?;
-    save_figure(&tracking_error(rows, who), dir, "tracking_error")?;
-    save_figure(&gains(rows, who, false, gain_units.0), dir, "gain_kp")?;
-    save_figure(&gains(rows, who, true, gain_units.1), dir, "gain_kd")?;
-    Ok(())
+    stop: Option<(f64, &str)>,
+) -> Result<Vec<&'static str>> {
+    save_figure(&mark_stop(tracking(rows, who), stop), dir, "tracking")?;
+    save_figure(
+        &mark_stop(tracking_error(rows, who), stop),
+        dir,
+        "tracking_error",
+    )?;
+    let mut stems = vec!["tracking", "tracking_error"];
+    if gains_change(rows) {
+        save_figure(
+            &mark_stop(gains(rows, who, false, gain_units.0), stop),
+            dir,
+            "gain_kp",
+        )?;
+        save_figure(
+            &mark_stop(gains(rows, who, true, gain_units.1), stop),
+            dir,
+            "gain_kd",
+        )?;
+        stems.extend(["gain_kp", "gain_kd"]);
+    }
+    Ok(stems)
 }
 
-/// Overlaid errors of several runs of one scenario.
+/// Overlaid errors of several runs of one scenario, on log axes.
 pub fn comparison(runs: &[(&str, &[LogRow])], scenario: &str) -> Figure {
     let task = runs
         .iter()
@@ -150,11 +244,40 @@ pub fn comparison(runs: &[(&str, &[LogRow])], scenario: &str) -> Figure {
         .iter()
         .map(|(name, rows)| series(*name, rows, |r| (r.q_ref - r.q).norm().to_degrees(), false))
         .collect();
-    figure(
-        format!("Tracking error by controller, {scenario}"),
-        vec![
-            panel("task error |p_ref - p|", "task error [mm]", task),
-            panel("joint error |q_ref - q|", "joint error [deg]", joint),
-        ],
-    )
+    Figure {
+        panel_height: 380,
+        ..figure(
+            format!("Tracking error by controller, {scenario}"),
+            vec![
+                log_panel(
+                    "task error |p_ref - p| (log scale)",
+                    "task error [mm]",
+                    task,
+                ),
+                log_panel(
+                    "joint error |q_ref - q| (log scale)",
+                    "joint error [deg]",
+                    joint,
+                ),
+            ],
+        )
+    }
+}
+
+/// The title of a run's figures: the controller, what it believes of the
+/// dynamics (for the model-based ones) and the scenario, so that the lumped
+/// and the full-model run of a comparison are told apart.
+pub fn run_title(scenario: &crate::scenario::Scenario, controller: &str) -> String {
+    use crate::dynamics::ModelKind;
+    let kind = scenario.resolved_table().ok().and_then(|t| {
+        t.get("controller")
+            .and_then(|c| c.get("kind"))
+            .and_then(|k| k.as_str().map(str::to_string))
+    });
+    let estimate = match (kind.as_deref(), scenario.estimate.model) {
+        (Some("pid"), _) => String::new(),
+        (_, ModelKind::Lumped) => ", lumped estimate".into(),
+        (_, ModelKind::Full) => ", full model (ideal)".into(),
+    };
+    format!("{controller}{estimate} ({})", scenario.name)
 }

@@ -61,6 +61,19 @@ pub struct Panel {
     pub x_label: String,
     pub y_label: String,
     pub series: Vec<Series>,
+    /// A logarithmic y axis (errors spanning decades); values <= 0 break the line.
+    pub log_y: bool,
+    /// Draw only `x` in this range (a zoom on a transient); `None`: all of it.
+    pub x_range: Option<(f64, f64)>,
+    /// Vertical lines with a caption (where a run stopped).
+    pub marks: Vec<Mark>,
+}
+
+/// A vertical line across a panel at `x`, with a caption.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Mark {
+    pub x: f64,
+    pub label: String,
 }
 
 impl Panel {
@@ -74,7 +87,7 @@ impl Panel {
             title: title.into(),
             x_label: x_label.into(),
             y_label: y_label.into(),
-            series: Vec::new(),
+            ..Panel::default()
         }
     }
 
@@ -145,6 +158,12 @@ pub struct Heatmap {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub values: Vec<f64>,
+    /// Tick labels at the cell centres (empty: numeric ticks along the axis).
+    pub x_ticks: Vec<String>,
+    pub y_ticks: Vec<String>,
+    /// Colours on a log scale of the value (all finite values must be > 0;
+    /// otherwise linear).
+    pub log_colour: bool,
 }
 
 impl Heatmap {
@@ -260,7 +279,69 @@ fn title_strip(title: &str) -> u32 {
 /// Something drawable the same way on the PNG and the SVG backend.
 trait Drawing {
     fn size(&self) -> (u32, u32);
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>;
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, svg: &SvgLines)
+    -> Result<()>;
+}
+
+/// Lines written into the SVG by hand. plotters' SVG backend rounds every
+/// coordinate to a whole pixel and draws a dashed line as hundreds of
+/// separate segments; in the SVG pass the data lines are collected here
+/// instead, as `<path>` elements with sub-pixel coordinates, a real
+/// `stroke-dasharray` and a clip to the plot, and added on top.
+#[derive(Default)]
+struct SvgLines {
+    on: bool,
+    elements: std::cell::RefCell<Vec<String>>,
+}
+
+impl SvgLines {
+    /// Adds a polyline of pixel points clipped to `clip` (x, y, w, h).
+    fn push(&self, points: &[(f64, f64)], colour: RGBColor, width: f64, dash: Option<(u32, u32)>, clip: (i32, i32, i32, i32)) {
+        use std::fmt::Write as _;
+        let mut el = self.elements.borrow_mut();
+        let id = el.len();
+        let RGBColor(r, g, b) = colour;
+        let mut d = String::with_capacity(points.len() * 16);
+        for (i, (x, y)) in points.iter().enumerate() {
+            let _ = write!(d, "{}{x:.2} {y:.2}", if i == 0 { "M" } else { " L" });
+        }
+        let dash = dash.map_or(String::new(), |(a, g)| format!(" stroke-dasharray=\"{a} {g}\""));
+        let (cx, cy, cw, ch) = clip;
+        el.push(format!(
+            "<clipPath id=\"spw-clip-{id}\"><rect x=\"{cx}\" y=\"{cy}\" width=\"{cw}\" height=\"{ch}\"/></clipPath>\
+             <path d=\"{d}\" fill=\"none\" stroke=\"#{r:02x}{g:02x}{b:02x}\" stroke-width=\"{width}\"{dash} \
+             stroke-linejoin=\"round\" clip-path=\"url(#spw-clip-{id})\"/>"
+        ));
+    }
+
+    /// `svg` with the collected elements added before its end.
+    fn finish(&self, svg: String) -> String {
+        let el = self.elements.borrow();
+        if el.is_empty() {
+            return svg;
+        }
+        match svg.rfind("</svg>") {
+            Some(end) => format!("{}{}\n{}", &svg[..end], el.join("\n"), &svg[end..]),
+            None => svg,
+        }
+    }
+}
+
+/// Line style of the `k`-th of `n` solid-drawn series of a panel: width and
+/// dash (on, off px). Curves that coincide stay visible: the earlier ones are
+/// wider and the later ones dashed, so the one beneath shows in the gaps.
+/// References (`dashed`) get their own dash and are drawn last, on top.
+fn line_style(k: usize, n: usize, dashed: bool) -> (u32, Option<(u32, u32)>) {
+    if dashed {
+        return (LINE_WIDTH, Some((9, 6)));
+    }
+    let width = LINE_WIDTH + (n.saturating_sub(1 + k)).min(2) as u32;
+    let dash = match k % 3 {
+        0 => None,
+        1 => Some((14, 6)),
+        _ => Some((4, 4)),
+    };
+    (width, dash)
 }
 
 fn drawing_error(e: impl std::fmt::Display) -> anyhow::Error {
@@ -284,18 +365,23 @@ fn save<D: Drawing>(item: &D, dir: &Path, stem: &str) -> Result<()> {
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing_error)?;
-        item.draw(&root)?;
+        item.draw(&root, &SvgLines::default())?;
         root.present().map_err(drawing_error)?;
     }
     let png = encode_png(&rgb, w, h)?;
 
     let mut svg = String::new();
+    let lines = SvgLines {
+        on: true,
+        ..SvgLines::default()
+    };
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing_error)?;
-        item.draw(&root)?;
+        item.draw(&root, &lines)?;
         root.present().map_err(drawing_error)?;
     }
+    let svg = lines.finish(svg);
 
     atomic_write(&dir.join(format!("{stem}.png")), &png)?;
     atomic_write(&dir.join(format!("{stem}.svg")), svg.as_bytes())
@@ -396,6 +482,41 @@ impl Axis {
             .iter()
             .map(|&v| format_tick(v, step, max_abs))
             .collect();
+        Axis {
+            lo,
+            hi,
+            ticks,
+            labels,
+        }
+    }
+
+    /// A log10 axis over `lo..hi` (exponents): ticks at the decades, and
+    /// at 2 and 5 times them when fewer than three decades show; labels in
+    /// the values' own units.
+    fn log(lo: f64, hi: f64) -> Self {
+        let decades = (hi.floor() - lo.ceil()) as i64;
+        let mults: &[f64] = if decades < 3 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+        let mut ticks = Vec::new();
+        let mut labels = Vec::new();
+        let first = lo.floor() as i64;
+        for d in first..=hi.ceil() as i64 {
+            for &m in mults {
+                let v = m.log10() + d as f64;
+                if v >= lo && v <= hi {
+                    ticks.push(v);
+                    let value = m * 10f64.powi(d as i32);
+                    labels.push(if (-3..4).contains(&d) {
+                        let decimals = (-d).max(0) as usize;
+                        format!("{value:.decimals$}")
+                    } else {
+                        format!("{m}e{d}")
+                    });
+                }
+            }
+        }
+        if ticks.len() < 2 {
+            return Axis::new(lo, hi, 4);
+        }
         Axis {
             lo,
             hi,
@@ -713,7 +834,11 @@ impl Drawing for Figure {
         Figure::size(self)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        svg: &SvgLines,
+    ) -> Result<()> {
         let (head, body) = root.split_vertically(title_strip(&self.title));
         draw_title(&head, &self.title, FIGURE_TITLE_SIZE)?;
         let areas = body.split_evenly((self.panels.len(), 1));
@@ -733,7 +858,7 @@ impl Drawing for Figure {
         }
         for (i, ((panel, area), layout)) in self.panels.iter().zip(&areas).zip(&layouts).enumerate()
         {
-            draw_panel(area, panel, layout).with_context(|| context(i))?;
+            draw_panel(area, panel, layout, svg).with_context(|| context(i))?;
         }
         Ok(())
     }
@@ -780,7 +905,8 @@ fn distinct_pixels(
 struct Entry {
     text: String,
     colour: RGBColor,
-    dashed: bool,
+    /// The line's dash (on, off px), `None` for solid.
+    dash: Option<(u32, u32)>,
 }
 
 /// Pixel geometry of a legend box: entries fill its columns top to bottom.
@@ -1014,12 +1140,18 @@ fn draw_legend<DB: DrawingBackend>(
             legend.columns[..column].iter().sum::<u32>() + LEGEND_COLUMN_GAP * column as u32;
         let mx = x0 + (LEGEND_PAD + left) as i32;
         let line = e.colour.stroke_width(LINE_WIDTH + 1);
-        let pieces: &[(i32, i32)] = if e.dashed {
-            &[(0, 8), (12, 19), (23, 30)]
-        } else {
-            &[(0, LEGEND_MARK as i32)]
-        };
-        for &(a, b) in pieces {
+        let mut pieces = Vec::new();
+        match e.dash {
+            None => pieces.push((0, LEGEND_MARK as i32)),
+            Some((on, off)) => {
+                let mut a = 0;
+                while a < LEGEND_MARK as i32 {
+                    pieces.push((a, (a + on as i32).min(LEGEND_MARK as i32)));
+                    a += (on + off) as i32;
+                }
+            }
+        }
+        for (a, b) in pieces {
             plot.draw(&PathElement::new(vec![(mx + a, cy), (mx + b, cy)], line))
                 .map_err(drawing_error)?;
         }
@@ -1054,13 +1186,44 @@ struct PanelLayout {
 
 /// Axes and legend of `panel` drawn in a body (below its title) of `bw` x `bh` px.
 fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
-    let runs: Vec<Vec<Vec<(f64, f64)>>> = panel.series.iter().map(finite_runs).collect();
+    // A log axis draws log10 of the values (a value <= 0 breaks the line);
+    // a zoom keeps only the samples inside its x range.
+    let shown = |s: &Series| -> Series {
+        let keep = |x: f64| panel.x_range.is_none_or(|(a, b)| (a..=b).contains(&x));
+        let (x, y) = s
+            .x
+            .iter()
+            .zip(&s.y)
+            .filter(|(x, _)| keep(**x))
+            .map(|(&x, &y)| {
+                let y = if !panel.log_y {
+                    y
+                } else if y > 0.0 {
+                    y.log10()
+                } else {
+                    f64::NAN
+                };
+                (x, y)
+            })
+            .unzip();
+        Series { x, y, ..s.clone() }
+    };
+    let runs: Vec<Vec<Vec<(f64, f64)>>> = panel
+        .series
+        .iter()
+        .map(|s| finite_runs(&shown(s)))
+        .collect();
     let points = || runs.iter().flatten().flatten();
-    let x_range = padded(finite_range(points().map(|p| p.0)), 0.0)?;
+    let x_range = match panel.x_range {
+        Some((a, b)) if a.is_finite() && b.is_finite() && b > a => (a, b),
+        _ => padded(finite_range(points().map(|p| p.0)), 0.0)?,
+    };
     let (y_lo, y_hi) = padded(finite_range(points().map(|p| p.1)), 0.05)?;
     let y_ticks_for = |h: u32| (h / 45).clamp(3, 12);
 
     let max_text = (bw / 2).max(60);
+    let solid = panel.series.iter().filter(|s| !s.dashed).count();
+    let rank = |i: usize| panel.series[..i].iter().filter(|s| !s.dashed).count();
     let entries: Vec<Entry> = panel
         .series
         .iter()
@@ -1076,7 +1239,7 @@ fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
             Entry {
                 text: fit_text_middle(&text, LEGEND_SIZE, max_text),
                 colour: PALETTE[i % PALETTE.len()],
-                dashed: s.dashed,
+                dash: line_style(rank(i), solid, s.dashed).1,
             }
         })
         .collect();
@@ -1084,10 +1247,17 @@ fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
     // The frame depends on the tick labels, which depend on the y range,
     // which the legend headroom may change: settle it with a first guess.
     let x = Axis::new(x_range.0, x_range.1, bw / 110);
-    let guess = Frame::around(&x, &Axis::new(y_lo, y_hi, y_ticks_for(bh)));
+    let y_axis = |lo: f64, hi: f64, n: u32| {
+        if panel.log_y {
+            Axis::log(lo, hi)
+        } else {
+            Axis::new(lo, hi, n)
+        }
+    };
+    let guess = Frame::around(&x, &y_axis(y_lo, y_hi, y_ticks_for(bh)));
     let plot_size = guess.plot_size((bw, bh));
     let place = place_legend(&entries, &runs.concat(), x_range, (y_lo, y_hi), plot_size);
-    let y = Axis::new(y_lo, place.y_top, y_ticks_for(plot_size.1));
+    let y = y_axis(y_lo, place.y_top, y_ticks_for(plot_size.1));
     let frame = Frame::around(&x, &y);
     Ok(PanelLayout {
         runs,
@@ -1104,6 +1274,7 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     layout: &PanelLayout,
+    svg: &SvgLines,
 ) -> Result<()> {
     let (head, body) = area.split_vertically(panel_title_strip(&panel.title));
     draw_title(&head, &panel.title, PANEL_TITLE_SIZE)?;
@@ -1124,18 +1295,51 @@ fn draw_panel<DB: DrawingBackend>(
         (true, true),
     )?;
 
-    for (i, (s, series_runs)) in panel.series.iter().zip(runs).enumerate() {
+    // Sub-pixel mapping for the SVG: the plot's corners in backend pixels.
+    let (px0, py0) = chart.backend_coord(&(x.lo, y.lo));
+    let (px1, py1) = chart.backend_coord(&(x.hi, y.hi));
+    let to_px = |&(vx, vy): &(f64, f64)| {
+        (
+            f64::from(px0) + (vx - x.lo) / (x.hi - x.lo) * f64::from(px1 - px0),
+            f64::from(py0) + (vy - y.lo) / (y.hi - y.lo) * f64::from(py1 - py0),
+        )
+    };
+    let clip = (px0.min(px1), py1.min(py0), (px1 - px0).abs() + 1, (py0 - py1).abs() + 1);
+    let solid = panel.series.iter().filter(|s| !s.dashed).count();
+    // Solid-drawn series first, in order; references on top.
+    let mut order: Vec<(usize, usize)> = Vec::new();
+    let mut k = 0;
+    for (i, s) in panel.series.iter().enumerate() {
+        if !s.dashed {
+            order.push((i, k));
+            k += 1;
+        }
+    }
+    order.extend(
+        panel
+            .series
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.dashed)
+            .map(|(i, _)| (i, 0)),
+    );
+    for (i, k) in order {
+        let s = &panel.series[i];
         let colour = PALETTE[i % PALETTE.len()];
-        let line = colour.stroke_width(LINE_WIDTH);
-        for run in series_runs {
+        let (width, dash) = line_style(k, solid, s.dashed);
+        let line = colour.stroke_width(width);
+        for run in &runs[i] {
             let run = distinct_pixels(run, |p| chart.backend_coord(p));
             if run.len() == 1 {
                 chart
                     .draw_series(std::iter::once(Circle::new(run[0], 3, colour.filled())))
                     .map_err(drawing_error)?;
-            } else if s.dashed {
+            } else if svg.on {
+                let pts: Vec<(f64, f64)> = run.iter().map(to_px).collect();
+                svg.push(&pts, colour, f64::from(width), dash, clip);
+            } else if let Some((on, off)) = dash {
                 chart
-                    .draw_series(DashedLineSeries::new(run.iter().copied(), 9, 6, line))
+                    .draw_series(DashedLineSeries::new(run.iter().copied(), on, off, line))
                     .map_err(drawing_error)?;
             } else {
                 chart
@@ -1143,6 +1347,32 @@ fn draw_panel<DB: DrawingBackend>(
                     .map_err(drawing_error)?;
             }
         }
+    }
+    for m in &panel.marks {
+        if !(m.x.is_finite() && m.x >= x.lo && m.x <= x.hi) {
+            continue;
+        }
+        let mark = RGBColor(176, 0, 32);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(m.x, y.lo), (m.x, y.hi)],
+                6,
+                4,
+                mark.stroke_width(2),
+            ))
+            .map_err(drawing_error)?;
+        let (mx, my) = chart.backend_coord(&(m.x, y.hi));
+        chart
+            .plotting_area()
+            .strip_coord_spec()
+            .draw(&Text::new(
+                m.label.clone(),
+                (mx - px0.min(px1) - 6, my - py1.min(py0) + 4),
+                style(TICK_SIZE)
+                    .color(&mark)
+                    .pos(Pos::new(HPos::Right, VPos::Top)),
+            ))
+            .map_err(drawing_error)?;
     }
 
     let plot = chart.plotting_area().strip_coord_spec();
@@ -1216,20 +1446,44 @@ impl Drawing for Heatmap {
         Heatmap::SIZE
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _svg: &SvgLines,
+    ) -> Result<()> {
         let (head, body) = root.split_vertically(title_strip(&self.title));
         draw_title(&head, &self.title, FIGURE_TITLE_SIZE)?;
 
-        let (v_lo, v_hi) = padded(finite_range(self.values.iter().copied()), 0.0)?;
+        // A log colour scale colours by log10 of the value, when every value is positive.
+        let log = self.log_colour && self.values.iter().all(|v| !v.is_finite() || *v > 0.0);
+        let shade = |v: f64| if log { v.log10() } else { v };
+        let (v_lo, v_hi) = padded(finite_range(self.values.iter().map(|&v| shade(v))), 0.0)?;
         let (_, bh) = body.dim_in_pixel();
-        let bar = Axis::new(v_lo, v_hi, ((bh - X_AXIS_AREA) / 50).clamp(3, 12));
+        let bar = if log {
+            Axis::log(v_lo, v_hi)
+        } else {
+            Axis::new(v_lo, v_hi, ((bh - X_AXIS_AREA) / 50).clamp(3, 12))
+        };
         let (main, side) = body.split_horizontally(body.dim_in_pixel().0 - colour_bar_width(&bar));
 
         let xe = cell_edges(&self.x);
         let ye = cell_edges(&self.y);
         let (mw, mh) = main.dim_in_pixel();
-        let x = Axis::new(xe[0], xe[xe.len() - 1], mw / 110);
-        let y = Axis::new(ye[0], ye[ye.len() - 1], (mh / 50).clamp(3, 12));
+        // Ticks on the cell centres when the cells are labelled.
+        let on_cells = |centres: &[f64], labels: &[String], edges: &[f64], n: u32| {
+            if labels.len() == centres.len() {
+                Axis {
+                    lo: edges[0],
+                    hi: edges[edges.len() - 1],
+                    ticks: centres.to_vec(),
+                    labels: labels.to_vec(),
+                }
+            } else {
+                Axis::new(edges[0], edges[edges.len() - 1], n)
+            }
+        };
+        let x = on_cells(&self.x, &self.x_ticks, &xe, mw / 110);
+        let y = on_cells(&self.y, &self.y_ticks, &ye, (mh / 50).clamp(3, 12));
         let frame = Frame {
             right: 10,
             ..Frame::around(&x, &y)
@@ -1240,7 +1494,7 @@ impl Drawing for Heatmap {
             .map_err(drawing_error)?;
         let colour = |v: f64| {
             if v.is_finite() {
-                viridis((v - v_lo) / (v_hi - v_lo))
+                viridis((shade(v) - v_lo) / (v_hi - v_lo))
             } else {
                 NO_VALUE
             }
@@ -1291,12 +1545,17 @@ impl Drawing for Heatmap {
                 )
             }))
             .map_err(drawing_error)?;
+        let bar_label = if log {
+            format!("{}, log scale", self.value_label)
+        } else {
+            self.value_label.clone()
+        };
         draw_mesh(
             &mut bar_chart,
             &no_ticks,
             &bar,
             "",
-            &self.value_label,
+            &bar_label,
             (false, false),
         )?;
 
@@ -1356,7 +1615,11 @@ impl Drawing for Distributions {
         Distributions::size(self)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _svg: &SvgLines,
+    ) -> Result<()> {
         let (head, body) = root.split_vertically(title_strip(&self.title));
         draw_title(&head, &self.title, FIGURE_TITLE_SIZE)?;
 
@@ -1527,7 +1790,7 @@ mod tests {
             .map(|i| Entry {
                 text: format!("series {i}"),
                 colour: PALETTE[i % PALETTE.len()],
-                dashed: false,
+                dash: None,
             })
             .collect()
     }

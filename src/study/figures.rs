@@ -137,7 +137,7 @@ pub fn write_figures(
                             None => path.to_string(),
                         };
                         if axis.log {
-                            format!("log10 of {name}")
+                            format!("{name}, log spacing")
                         } else {
                             name
                         }
@@ -181,6 +181,9 @@ pub fn write_figures(
                             x: ox.iter().map(|&i| coord(&m.grid[0], axes[0][i])).collect(),
                             y: oy.iter().map(|&j| coord(&m.grid[1], axes[1][j])).collect(),
                             values: cells,
+                            x_ticks: ox.iter().map(|&i| format!("{}", axes[0][i])).collect(),
+                            y_ticks: oy.iter().map(|&j| format!("{}", axes[1][j])).collect(),
+                            log_colour: true,
                         };
                         let stem = format!("heatmap_{}_{}", info.key, slug(&ctl.label));
                         let text = |axis: &[f64], idx: &[usize]| -> Vec<String> {

@@ -486,3 +486,170 @@ fn crowded_panels_stay_readable() {
         "scientific ticks"
     );
 }
+
+/// The paper's run, once per test binary (its figures are what the issue
+/// found hidden curves in).
+fn paper_rows() -> &'static [spw::sim::LogRow] {
+    use std::sync::OnceLock;
+    static ROWS: OnceLock<Vec<spw::sim::LogRow>> = OnceLock::new();
+    ROWS.get_or_init(|| {
+        spw::scenario::Scenario::default()
+            .run(&mut |_| {})
+            .unwrap()
+            .result
+            .rows
+    })
+}
+
+/// Each series drawn alone paints pixels of its colour; drawn with the
+/// others it must still paint a good part of them: no series is hidden
+/// under another, even where the curves coincide.
+fn assert_every_series_visible(fig: &Figure, name: &str) {
+    use spw::report::plot::PALETTE;
+    let dir = out_dir(name);
+    save_figure(fig, &dir, "all").unwrap();
+    let all = Image::read(&dir.join("all.png"));
+    for (p, panel) in fig.panels.iter().enumerate() {
+        for (i, s) in panel.series.iter().enumerate() {
+            // Alone: the other series become empty, so this one keeps its index and colour.
+            let stem = format!("alone-{p}-{i}");
+            let mut padded = fig.clone();
+            for (q, other) in padded.panels.iter_mut().enumerate() {
+                other.series = if q == p {
+                    let mut list: Vec<Series> = (0..i)
+                        .map(|_| Series::new("", Vec::new(), Vec::new()))
+                        .collect();
+                    list.push(Series {
+                        label: String::new(),
+                        ..s.clone()
+                    });
+                    list
+                } else {
+                    Vec::new()
+                };
+            }
+            save_figure(&padded, &dir, &stem).unwrap();
+            let solo = Image::read(&dir.join(format!("{stem}.png")));
+            let c = PALETTE[i % PALETTE.len()];
+            let colour = [c.0, c.1, c.2];
+            let (n_alone, n_all) = (solo.count_colour(colour), all.count_colour(colour));
+            assert!(n_alone > 100, "{name}: panel {p} series {i} draws {n_alone} pixels alone");
+            assert!(
+                n_all * 5 >= n_alone,
+                "{name}: panel {p} series `{}` is mostly hidden: {n_all} of its {n_alone} pixels show",
+                s.label
+            );
+        }
+    }
+}
+
+#[test]
+fn no_series_is_hidden_in_the_run_figures() {
+    use spw::report::figures;
+    let rows = paper_rows();
+    assert_every_series_visible(&figures::tracking(rows, "test"), "visible-tracking");
+    assert_every_series_visible(&figures::tracking_error(rows, "test"), "visible-error");
+    assert_every_series_visible(&figures::gains(rows, "test", false, "1/s^2"), "visible-kp");
+}
+
+#[test]
+fn no_series_is_hidden_when_curves_coincide() {
+    // Three identical curves (like the three computed-torque runs of the comparison).
+    let x = linspace(0.0, 1.0, 400);
+    let y: Vec<f64> = x.iter().map(|t| (6.0 * t).sin()).collect();
+    let fig = Figure::new(
+        "coinciding curves",
+        vec![
+            Panel::new("three alike", "t [s]", "y [1]")
+                .with(Series::new("a", x.clone(), y.clone()))
+                .with(Series::new("b", x.clone(), y.clone()))
+                .with(Series::new("c", x.clone(), y.clone()))
+                .with(Series::dashed("reference", x.clone(), y.clone())),
+        ],
+    );
+    assert_every_series_visible(&fig, "visible-coincide");
+}
+
+#[test]
+fn gain_figures_only_for_changing_gains_with_a_transient_zoom() {
+    use spw::report::figures;
+    let rows = paper_rows();
+    assert!(figures::gains_change(rows));
+    let t1 = figures::gain_transient_end(rows);
+    // The fuzzy gains move within the first 0.3 s of 5 s (README).
+    assert!(t1 > 0.05 && t1 < 1.0, "transient end {t1}");
+    let fig = figures::gains(rows, "test", false, "1/s^2");
+    assert_eq!(fig.panels[0].x_range, Some((0.0, t1)));
+    let mut constant = rows.to_vec();
+    for r in &mut constant {
+        r.kp = rows[0].kp;
+        r.kd = rows[0].kd;
+    }
+    assert!(!figures::gains_change(&constant));
+    let dir = out_dir("constant-gains");
+    let stems = figures::write_run_figures(&dir, &constant, "PD", ("1/s^2", "1/s"), None).unwrap();
+    assert_eq!(stems, vec!["tracking", "tracking_error"]);
+    assert_only_outputs(&dir, &["tracking", "tracking_error"]);
+}
+
+#[test]
+fn a_stopped_run_is_marked_where_it_stopped() {
+    use spw::report::figures;
+    let rows = &paper_rows()[..1200];
+    let dir = out_dir("stopped");
+    figures::write_run_figures(&dir, rows, "test", ("1/s^2", "1/s"), Some((1.199, "diverged")))
+        .unwrap();
+    let svg = read_svg(&dir, "tracking_error");
+    assert!(svg.contains("stopped at 1.199 s: diverged"));
+    let img = Image::read(&dir.join("tracking_error.png"));
+    assert!(img.count_colour([176, 0, 32]) > 300, "no stop line drawn");
+}
+
+#[test]
+fn svg_lines_have_sub_pixel_coordinates_and_real_dashes() {
+    let dir = out_dir("svg-lines");
+    save_figure(&trajectory_figure(), &dir, "fig").unwrap();
+    let svg = read_svg(&dir, "fig");
+    let paths: Vec<&str> = svg.match_indices("<path d=\"M").map(|(i, _)| &svg[i..]).collect();
+    assert!(!paths.is_empty(), "no hand-written line paths");
+    let first = &paths[0][..paths[0].find("/>").unwrap()];
+    // Two decimals, not whole pixels.
+    let coords: Vec<&str> = first["<path d=\"M".len()..first.find("\" fill").unwrap()]
+        .split([' ', 'L'])
+        .filter(|s| !s.is_empty())
+        .collect();
+    assert!(coords.len() > 20);
+    assert!(coords.iter().any(|c| !c.ends_with(".00")), "{first}");
+    assert!(svg.contains("stroke-dasharray=\"9 6\""), "the dashed reference has no dasharray");
+    // One path per dashed curve, not hundreds of fragments.
+    assert!(svg.matches("stroke-dasharray=\"9 6\"").count() < 10);
+}
+
+#[test]
+fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
+    let dir = out_dir("heat-ticks");
+    let x: Vec<f64> = (0..5).map(|i| f64::from(i)).collect();
+    let y: Vec<f64> = (0..4).map(|i| f64::from(i)).collect();
+    let values: Vec<f64> = (0..20).map(|k| 10f64.powf(f64::from(k) / 5.0 - 2.0)).collect();
+    let h = Heatmap {
+        title: "cells".into(),
+        x_label: "K_P [1/s^2]".into(),
+        y_label: "K_D [1/s]".into(),
+        value_label: "error [mm]".into(),
+        x,
+        y,
+        values,
+        x_ticks: ["250", "1000", "4000", "16000", "64000"].map(String::from).to_vec(),
+        y_ticks: ["10", "40", "160", "400"].map(String::from).to_vec(),
+        log_colour: true,
+    };
+    save_heatmap(&h, &dir, "h").unwrap();
+    let svg = read_svg(&dir, "h");
+    for t in ["250", "64000", "400", "error [mm], log scale"] {
+        assert!(svg.contains(&format!(">{t}<")), "no label {t}");
+    }
+    // Decades on the colour bar: 0.01 .. 10.
+    for t in ["0.01", "0.1", "1", "10"] {
+        assert!(svg.contains(&format!(">{t}<")), "no colour-bar tick {t}");
+    }
+}
