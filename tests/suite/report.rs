@@ -253,6 +253,7 @@ fn workspace_map() -> Heatmap {
         x,
         y,
         values,
+        ..Heatmap::default()
     }
 }
 
@@ -646,10 +647,10 @@ fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
     save_heatmap(&h, &dir, "h").unwrap();
     let svg = read_svg(&dir, "h");
     for t in ["250", "64000", "400", "error [mm], log scale"] {
-        assert!(svg.contains(&format!(">{t}<")), "no label {t}");
+        assert!(svg.contains(&format!(">\n{t}\n<")), "no label {t}");
     }
     // Decades on the colour bar: 0.01 .. 10.
     for t in ["0.01", "0.1", "1", "10"] {
-        assert!(svg.contains(&format!(">{t}<")), "no colour-bar tick {t}");
+        assert!(svg.contains(&format!(">\n{t}\n<")), "no colour-bar tick {t}");
     }
 }
