@@ -137,7 +137,10 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let dir = StagedDir::new(&target)?;
     write_run_files(&dir.path(""), &scenario, &out, figures_on)?;
     if figures_on && !out.result.rows.is_empty() {
-        dir.write("report.html", html::simulate_page(&scenario, &out)?.as_bytes())?;
+        dir.write(
+            "report.html",
+            html::simulate_page(&scenario, &out)?.as_bytes(),
+        )?;
     }
     let written = dir.commit()?;
     print_summary(&scenario, &out, &written);

@@ -127,10 +127,19 @@ pub fn tracking_error(rows: &[LogRow], who: &str) -> Figure {
     )
 }
 
-/// Whether any gain changes during the run (PID and PD runs hold theirs).
+/// Whether the controller reports PD gains and any of them changes during
+/// the run (PID and PD runs hold theirs).
 pub fn gains_change(rows: &[LogRow]) -> bool {
     rows.first()
-        .is_some_and(|r0| rows.iter().any(|r| r.kp != r0.kp || r.kd != r0.kd))
+        .is_some_and(|r0| r0.gains.is_some() && rows.iter().any(|r| r.gains != r0.gains))
+}
+
+fn kp(r: &LogRow, i: usize) -> f64 {
+    r.gains.map_or(f64::NAN, |g| g.kp[i])
+}
+
+fn kd(r: &LogRow, i: usize) -> f64 {
+    r.gains.map_or(f64::NAN, |g| g.kd[i])
 }
 
 /// The end of the gains' transient: the first time after which every gain
@@ -142,12 +151,15 @@ pub fn gain_transient_end(rows: &[LogRow]) -> f64 {
     };
     let mut settled = first.t;
     for j in 0..6 {
-        let g = |r: &LogRow| if j < 3 { r.kp[j] } else { r.kd[j - 3] };
+        let g = |r: &LogRow| if j < 3 { kp(r, j) } else { kd(r, j - 3) };
         let (lo, hi) = rows
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
                 (a.min(g(r)), b.max(g(r)))
             });
+        if !(lo.is_finite() && hi.is_finite()) {
+            continue;
+        }
         let band = 0.02 * (hi - lo);
         let end = g(last);
         if let Some(r) = rows.iter().rev().find(|r| (g(r) - end).abs() > band) {
@@ -163,11 +175,8 @@ pub fn gain_transient_end(rows: &[LogRow]) -> f64 {
 /// The gains used at every step (the paper's Fig. 11 for K_P, Fig. 12 for
 /// K_D): the transient, zoomed, above the whole run.
 pub fn gains(rows: &[LogRow], who: &str, derivative: bool, unit: &str) -> Figure {
-    let (name, pick): (&str, fn(&LogRow, usize) -> f64) = if derivative {
-        ("K_D", |r, i| r.kd[i])
-    } else {
-        ("K_P", |r, i| r.kp[i])
-    };
+    let (name, pick): (&str, fn(&LogRow, usize) -> f64) =
+        if derivative { ("K_D", kd) } else { ("K_P", kp) };
     let s: Vec<Series> = (0..3)
         .map(|i| {
             series(

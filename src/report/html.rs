@@ -26,13 +26,14 @@ use nalgebra::Vector3;
 use serde_json::{Value, json};
 
 use super::output::atomic_write;
+use super::run::summary_json;
+use crate::control::PdGains;
 use crate::kinematics::workspace::WorkspaceSample;
 use crate::kinematics::{forward_kinematics, spherical_joints};
-use crate::trajectory::{PaperTrajectory, TaskTrajectory};
 use crate::mechanism::Mechanism;
-use super::run::summary_json;
 use crate::scenario::{RunOutput, Scenario};
 use crate::sim::LogRow;
+use crate::trajectory::{PaperTrajectory, TaskTrajectory};
 
 /// plotly.js, minified, as published on npm (`plotly.js-dist-min`).
 const PLOTLY_JS: &str = include_str!("../../assets/js/plotly-3.7.0.min.js");
@@ -254,7 +255,11 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
         let col = |f: &dyn Fn(&LogRow) -> f64| -> Vec<f64> {
             traced.iter().map(|&i| f(&r.rows[i])).collect()
         };
-        let group = if several { r.name.to_string() } else { String::new() };
+        let group = if several {
+            r.name.to_string()
+        } else {
+            String::new()
+        };
         let prefix = |s: &str| {
             if several {
                 format!("{}: {s}", r.label)
@@ -263,7 +268,11 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
             }
         };
         plots[0].traces.push(Trace {
-            name: if several { r.label.into() } else { "|p_ref − p|".into() },
+            name: if several {
+                r.label.into()
+            } else {
+                "|p_ref − p|".into()
+            },
             run: ri,
             y: col(&|row| row.task_error * 1e3),
             dash: DASHES[ri % 4],
@@ -316,23 +325,19 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
             });
         }
         // Gains: only for a controller whose gains change.
-        let varies = |f: &dyn Fn(&LogRow) -> Vector3<f64>| {
-            let g0 = f(&r.rows[0]);
-            r.rows.iter().any(|row| f(row) != g0)
-        };
-        if varies(&|row| row.kp) || varies(&|row| row.kd) {
+        if crate::report::figures::gains_change(r.rows) {
             for j in 0..3 {
                 kp.traces.push(Trace {
                     name: prefix(&format!("K_P joint {} [{}]", j + 1, r.gain_units.0)),
                     run: ri,
-                    y: col(&|row| row.kp[j]),
+                    y: col(&|row| row.gains.map_or(f64::NAN, |g| g.kp[j])),
                     dash: DASHES[j],
                     group: group.clone(),
                 });
                 kd.traces.push(Trace {
                     name: prefix(&format!("K_D joint {} [{}]", j + 1, r.gain_units.1)),
                     run: ri,
-                    y: col(&|row| row.kd[j]),
+                    y: col(&|row| row.gains.map_or(f64::NAN, |g| g.kd[j])),
                     dash: DASHES[j],
                     group: group.clone(),
                 });
@@ -348,7 +353,11 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
             }
         }
         energy.traces.push(Trace {
-            name: if several { r.label.into() } else { "∫ |τ|² dt".into() },
+            name: if several {
+                r.label.into()
+            } else {
+                "∫ |τ|² dt".into()
+            },
             run: ri,
             y: traced.iter().map(|&i| cumulative[i]).collect(),
             dash: DASHES[ri % 4],
@@ -619,7 +628,7 @@ pub fn parse_timeseries(text: &str) -> Result<Vec<LogRow>> {
             col(&format!("{base}_z"))?,
         ])
     };
-    let (q_ref, q, dq_ref, dq, tau, kp, kd) = (
+    let (q_ref, q, dq_ref, dq, tau, kp_col, kd_col) = (
         per_joint("q_ref")?,
         per_joint("q")?,
         per_joint("dq_ref")?,
@@ -646,11 +655,25 @@ pub fn parse_timeseries(text: &str) -> Result<Vec<LogRow>> {
         );
         let num = |i: usize| -> Result<f64> {
             fields[i].parse::<f64>().with_context(|| {
-                format!("line {}, column `{}`: `{}` is not a number", n + 2, header[i], fields[i])
+                format!(
+                    "line {}, column `{}`: `{}` is not a number",
+                    n + 2,
+                    header[i],
+                    fields[i]
+                )
             })
         };
         let v3 = |c: [usize; 3]| -> Result<Vector3<f64>> {
             Ok(Vector3::new(num(c[0])?, num(c[1])?, num(c[2])?))
+        };
+        // A controller without PD gains leaves their columns empty.
+        let gains = if fields[kp_col[0]].is_empty() {
+            None
+        } else {
+            Some(PdGains {
+                kp: v3(kp_col)?,
+                kd: v3(kd_col)?,
+            })
         };
         rows.push(LogRow {
             t: num(t)?,
@@ -659,8 +682,7 @@ pub fn parse_timeseries(text: &str) -> Result<Vec<LogRow>> {
             qd_ref: v3(dq_ref)?,
             qd: v3(dq)?,
             tau: v3(tau)?,
-            kp: v3(kp)?,
-            kd: v3(kd)?,
+            gains,
             p_ref: v3(p_ref)?,
             p: v3(p)?,
             task_error: num(task_error)?,

@@ -296,7 +296,14 @@ struct SvgLines {
 
 impl SvgLines {
     /// Adds a polyline of pixel points clipped to `clip` (x, y, w, h).
-    fn push(&self, points: &[(f64, f64)], colour: RGBColor, width: f64, dash: Option<(u32, u32)>, clip: (i32, i32, i32, i32)) {
+    fn push(
+        &self,
+        points: &[(f64, f64)],
+        colour: RGBColor,
+        width: f64,
+        dash: Option<(u32, u32)>,
+        clip: (i32, i32, i32, i32),
+    ) {
         use std::fmt::Write as _;
         let mut el = self.elements.borrow_mut();
         let id = el.len();
@@ -305,7 +312,9 @@ impl SvgLines {
         for (i, (x, y)) in points.iter().enumerate() {
             let _ = write!(d, "{}{x:.2} {y:.2}", if i == 0 { "M" } else { " L" });
         }
-        let dash = dash.map_or(String::new(), |(a, g)| format!(" stroke-dasharray=\"{a} {g}\""));
+        let dash = dash.map_or(String::new(), |(a, g)| {
+            format!(" stroke-dasharray=\"{a} {g}\"")
+        });
         let (cx, cy, cw, ch) = clip;
         el.push(format!(
             "<clipPath id=\"spw-clip-{id}\"><rect x=\"{cx}\" y=\"{cy}\" width=\"{cw}\" height=\"{ch}\"/></clipPath>\
@@ -495,7 +504,11 @@ impl Axis {
     /// the values' own units.
     fn log(lo: f64, hi: f64) -> Self {
         let decades = (hi.floor() - lo.ceil()) as i64;
-        let mults: &[f64] = if decades < 3 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+        let mults: &[f64] = if decades < 3 {
+            &[1.0, 2.0, 5.0]
+        } else {
+            &[1.0]
+        };
         let mut ticks = Vec::new();
         let mut labels = Vec::new();
         let first = lo.floor() as i64;
@@ -1190,22 +1203,21 @@ fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
     // a zoom keeps only the samples inside its x range.
     let shown = |s: &Series| -> Series {
         let keep = |x: f64| panel.x_range.is_none_or(|(a, b)| (a..=b).contains(&x));
-        let (x, y) = s
-            .x
-            .iter()
-            .zip(&s.y)
-            .filter(|(x, _)| keep(**x))
-            .map(|(&x, &y)| {
-                let y = if !panel.log_y {
-                    y
-                } else if y > 0.0 {
-                    y.log10()
-                } else {
-                    f64::NAN
-                };
-                (x, y)
-            })
-            .unzip();
+        let (x, y) =
+            s.x.iter()
+                .zip(&s.y)
+                .filter(|(x, _)| keep(**x))
+                .map(|(&x, &y)| {
+                    let y = if !panel.log_y {
+                        y
+                    } else if y > 0.0 {
+                        y.log10()
+                    } else {
+                        f64::NAN
+                    };
+                    (x, y)
+                })
+                .unzip();
         Series { x, y, ..s.clone() }
     };
     let runs: Vec<Vec<Vec<(f64, f64)>>> = panel
@@ -1304,7 +1316,12 @@ fn draw_panel<DB: DrawingBackend>(
             f64::from(py0) + (vy - y.lo) / (y.hi - y.lo) * f64::from(py1 - py0),
         )
     };
-    let clip = (px0.min(px1), py1.min(py0), (px1 - px0).abs() + 1, (py0 - py1).abs() + 1);
+    let clip = (
+        px0.min(px1),
+        py1.min(py0),
+        (px1 - px0).abs() + 1,
+        (py0 - py1).abs() + 1,
+    );
     let solid = panel.series.iter().filter(|s| !s.dashed).count();
     // Solid-drawn series first, in order; references on top.
     let mut order: Vec<(usize, usize)> = Vec::new();

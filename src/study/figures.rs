@@ -330,7 +330,10 @@ fn sweep_page(
         records.len(),
         draws_text(m),
         if m.case_count() > MAX_PAGE_BOXES {
-            format!(", the first {MAX_PAGE_BOXES} of {} cases shown", m.case_count())
+            format!(
+                ", the first {MAX_PAGE_BOXES} of {} cases shown",
+                m.case_count()
+            )
         } else {
             String::new()
         }
@@ -342,7 +345,10 @@ fn sweep_page(
         "metrics": metric_json,
         "heatmaps": heatmaps,
     });
-    Ok(crate::report::html::page(&format!("spw sweep: {}", m.study), &data))
+    Ok(crate::report::html::page(
+        &format!("spw sweep: {}", m.study),
+        &data,
+    ))
 }
 
 /// A box's label: the controller (when there are several) and the grid

@@ -534,7 +534,10 @@ fn assert_every_series_visible(fig: &Figure, name: &str) {
             let c = PALETTE[i % PALETTE.len()];
             let colour = [c.0, c.1, c.2];
             let (n_alone, n_all) = (solo.count_colour(colour), all.count_colour(colour));
-            assert!(n_alone > 100, "{name}: panel {p} series {i} draws {n_alone} pixels alone");
+            assert!(
+                n_alone > 100,
+                "{name}: panel {p} series {i} draws {n_alone} pixels alone"
+            );
             assert!(
                 n_all * 5 >= n_alone,
                 "{name}: panel {p} series `{}` is mostly hidden: {n_all} of its {n_alone} pixels show",
@@ -583,8 +586,7 @@ fn gain_figures_only_for_changing_gains_with_a_transient_zoom() {
     assert_eq!(fig.panels[0].x_range, Some((0.0, t1)));
     let mut constant = rows.to_vec();
     for r in &mut constant {
-        r.kp = rows[0].kp;
-        r.kd = rows[0].kd;
+        r.gains = rows[0].gains;
     }
     assert!(!figures::gains_change(&constant));
     let dir = out_dir("constant-gains");
@@ -598,8 +600,14 @@ fn a_stopped_run_is_marked_where_it_stopped() {
     use spw::report::figures;
     let rows = &paper_rows()[..1200];
     let dir = out_dir("stopped");
-    figures::write_run_figures(&dir, rows, "test", ("1/s^2", "1/s"), Some((1.199, "diverged")))
-        .unwrap();
+    figures::write_run_figures(
+        &dir,
+        rows,
+        "test",
+        ("1/s^2", "1/s"),
+        Some((1.199, "diverged")),
+    )
+    .unwrap();
     let svg = read_svg(&dir, "tracking_error");
     assert!(svg.contains("stopped at 1.199 s: diverged"));
     let img = Image::read(&dir.join("tracking_error.png"));
@@ -611,7 +619,10 @@ fn svg_lines_have_sub_pixel_coordinates_and_real_dashes() {
     let dir = out_dir("svg-lines");
     save_figure(&trajectory_figure(), &dir, "fig").unwrap();
     let svg = read_svg(&dir, "fig");
-    let paths: Vec<&str> = svg.match_indices("<path d=\"M").map(|(i, _)| &svg[i..]).collect();
+    let paths: Vec<&str> = svg
+        .match_indices("<path d=\"M")
+        .map(|(i, _)| &svg[i..])
+        .collect();
     assert!(!paths.is_empty(), "no hand-written line paths");
     let first = &paths[0][..paths[0].find("/>").unwrap()];
     // Two decimals, not whole pixels.
@@ -621,7 +632,10 @@ fn svg_lines_have_sub_pixel_coordinates_and_real_dashes() {
         .collect();
     assert!(coords.len() > 20);
     assert!(coords.iter().any(|c| !c.ends_with(".00")), "{first}");
-    assert!(svg.contains("stroke-dasharray=\"9 6\""), "the dashed reference has no dasharray");
+    assert!(
+        svg.contains("stroke-dasharray=\"9 6\""),
+        "the dashed reference has no dasharray"
+    );
     // One path per dashed curve, not hundreds of fragments.
     assert!(svg.matches("stroke-dasharray=\"9 6\"").count() < 10);
 }
@@ -631,7 +645,9 @@ fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
     let dir = out_dir("heat-ticks");
     let x: Vec<f64> = (0..5).map(|i| f64::from(i)).collect();
     let y: Vec<f64> = (0..4).map(|i| f64::from(i)).collect();
-    let values: Vec<f64> = (0..20).map(|k| 10f64.powf(f64::from(k) / 5.0 - 2.0)).collect();
+    let values: Vec<f64> = (0..20)
+        .map(|k| 10f64.powf(f64::from(k) / 5.0 - 2.0))
+        .collect();
     let h = Heatmap {
         title: "cells".into(),
         x_label: "K_P [1/s^2]".into(),
@@ -640,7 +656,9 @@ fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
         x,
         y,
         values,
-        x_ticks: ["250", "1000", "4000", "16000", "64000"].map(String::from).to_vec(),
+        x_ticks: ["250", "1000", "4000", "16000", "64000"]
+            .map(String::from)
+            .to_vec(),
         y_ticks: ["10", "40", "160", "400"].map(String::from).to_vec(),
         log_colour: true,
     };
@@ -651,6 +669,9 @@ fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
     }
     // Decades on the colour bar: 0.01 .. 10.
     for t in ["0.01", "0.1", "1", "10"] {
-        assert!(svg.contains(&format!(">\n{t}\n<")), "no colour-bar tick {t}");
+        assert!(
+            svg.contains(&format!(">\n{t}\n<")),
+            "no colour-bar tick {t}"
+        );
     }
 }
