@@ -287,12 +287,12 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
                 group: group.clone(),
             });
         } else {
-            for j in 0..3 {
+            for (j, &dash) in DASHES.iter().take(3).enumerate() {
                 plots[1].traces.push(Trace {
                     name: format!("joint {}", j + 1),
                     run: ri,
                     y: col(&|row| (row.q_ref[j] - row.q[j]).abs().to_degrees()),
-                    dash: DASHES[j],
+                    dash,
                     group: group.clone(),
                 });
             }
@@ -326,19 +326,19 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
         }
         // Gains: only for a controller whose gains change.
         if crate::report::figures::gains_change(r.rows) {
-            for j in 0..3 {
+            for (j, &dash) in DASHES.iter().take(3).enumerate() {
                 kp.traces.push(Trace {
                     name: prefix(&format!("K_P joint {} [{}]", j + 1, r.gain_units.0)),
                     run: ri,
                     y: col(&|row| row.gains.map_or(f64::NAN, |g| g.kp[j])),
-                    dash: DASHES[j],
+                    dash,
                     group: group.clone(),
                 });
                 kd.traces.push(Trace {
                     name: prefix(&format!("K_D joint {} [{}]", j + 1, r.gain_units.1)),
                     run: ri,
                     y: col(&|row| row.gains.map_or(f64::NAN, |g| g.kd[j])),
-                    dash: DASHES[j],
+                    dash,
                     group: group.clone(),
                 });
             }
