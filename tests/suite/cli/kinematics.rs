@@ -426,12 +426,19 @@ fn workspace_writes_the_grid_and_a_summary() {
         text.ends_with(&format!("wrote {}\n", csv_path.display())),
         "{text}"
     );
-    // nothing but the CSV is left in the folder (written atomically)
-    let names: Vec<_> = std::fs::read_dir(&dir)
+    // nothing but the CSV and its 3D view is left in the folder (written atomically)
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names, vec![std::ffi::OsString::from("ws.csv")]);
+    names.sort();
+    assert_eq!(
+        names,
+        vec![
+            std::ffi::OsString::from("ws.csv"),
+            std::ffi::OsString::from("ws.html")
+        ]
+    );
 }
 
 #[test]
