@@ -643,8 +643,8 @@ fn svg_lines_have_sub_pixel_coordinates_and_real_dashes() {
 #[test]
 fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
     let dir = out_dir("heat-ticks");
-    let x: Vec<f64> = (0..5).map(|i| f64::from(i)).collect();
-    let y: Vec<f64> = (0..4).map(|i| f64::from(i)).collect();
+    let x: Vec<f64> = (0..5).map(f64::from).collect();
+    let y: Vec<f64> = (0..4).map(f64::from).collect();
     let values: Vec<f64> = (0..20)
         .map(|k| 10f64.powf(f64::from(k) / 5.0 - 2.0))
         .collect();
