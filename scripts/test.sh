@@ -18,7 +18,7 @@ cargo build --release --quiet -p spw -p spw-fmu
 # The Python package, the FMUs and MJCF, and the HTML report in a browser:
 # pytest in target/venv (set up here), over these folders (each must exist).
 python=$(scripts/setup-test-env.sh | tail -n 1)
-pytest_dirs=(tests/cosim)
+pytest_dirs=(tests/cosim tests/browser)
 if [ ${#pytest_dirs[@]} -gt 0 ]; then
     "$python" -m pytest -q "${pytest_dirs[@]}"
 fi

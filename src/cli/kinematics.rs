@@ -338,6 +338,9 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
         Ok(())
     })?;
     bar.finish_and_clear();
+    // The 3D view of the same grid, sampled again rather than held.
+    let page = spw::report::html::workspace_page(&mech, grid.samples(&mech), n)?;
+    spw::report::html::write_page(&a.out.with_extension("html"), &page)?;
 
     let h = grid.spacing();
     let cell = h.x * h.y * h.z;

@@ -24,6 +24,7 @@ mod export;
 mod fuzzy;
 mod kinematics;
 mod model_error;
+mod report;
 mod simulate;
 mod study;
 
@@ -73,6 +74,8 @@ enum Command {
         #[command(subcommand)]
         cmd: export::ExportCommand,
     },
+    /// Rebuild report.html (3D view, interactive plots) from the files of a run or comparison.
+    Report(report::ReportArgs),
     /// Machine-readable interface: JSON Lines requests on stdin, one JSON reply per line on stdout.
     Eval,
 }
@@ -105,6 +108,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(a) => study::sweep(a),
         Command::Tune(a) => study::tune(a),
         Command::Export { cmd } => export::run(cmd),
+        Command::Report(a) => report::report(a),
         Command::Eval => eval::run(),
     };
     match result {
