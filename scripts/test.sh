@@ -14,7 +14,15 @@ cargo test --release
 # The Python package, the FMUs and MJCF, and the HTML report in a browser:
 # pytest in target/venv (set up here), over these folders (each must exist).
 python=$(scripts/setup-test-env.sh | tail -n 1)
-pytest_dirs=()
+pytest_dirs=(python/tests)
+
+# The Python package, built and installed into target/venv (cargo makes it
+# quick when nothing changed). maturin is the venv's, hence no build isolation.
+PATH="$(dirname "$python"):$PATH" "$python" -m pip install --quiet --disable-pip-version-check \
+    --no-build-isolation ./python
+# The Python tests compare with the CLI's answers.
+cargo build --release --quiet --bin spw
+export SPW_BIN="$PWD/target/release/spw"
 if [ ${#pytest_dirs[@]} -gt 0 ]; then
     "$python" -m pytest -q "${pytest_dirs[@]}"
 fi
