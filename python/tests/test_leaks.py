@@ -1,0 +1,63 @@
+"""No reference or memory leaks over 10,000 calls: the reference counts of the
+arguments and the traced Python memory come back to where they were."""
+
+import gc
+import sys
+import tracemalloc
+
+import numpy as np
+import pytest
+
+import spw
+
+CALLS = 10_000
+
+
+def calls():
+    mech = spw.Mechanism()
+    full = spw.FullModel(mech)
+    fis = spw.FuzzySystem.default_self_tuning()
+    q = spw.inverse_kinematics(mech, np.array([0.01, 0.0, 0.1]))
+    qd = np.array([0.1, -0.2, 0.3])
+    tau = np.array([0.05, 0.05, 0.05])
+    batch = np.tile(q, (4, 1))
+    x = np.array([0.3, -0.2])
+    bad = np.array([0.0, 0.0, 1.0])
+    return {
+        "forward_dynamics": (lambda: full.forward_dynamics(q, qd, tau), (full, q, qd, tau)),
+        "batch_mass_matrix": (lambda: full.mass_matrix(batch), (full, batch)),
+        "energy": (lambda: full.energy(q, qd), (full, q, qd)),
+        "inverse_kinematics": (lambda: spw.inverse_kinematics(mech, batch[0] * 0 + [0.01, 0, 0.1]), (mech,)),
+        "jacobian": (lambda: spw.jacobian(mech, q), (mech, q)),
+        "fuzzy": (lambda: fis.evaluate(x), (fis, x)),
+        "unreachable_error": (lambda: _raises(lambda: spw.inverse_kinematics(mech, bad)), (mech, bad)),
+        "params": (lambda: mech.params, (mech,)),
+    }
+
+
+def _raises(f):
+    try:
+        f()
+    except spw.SpwError:
+        return None
+    raise AssertionError("expected an SpwError")
+
+
+@pytest.mark.parametrize("name", list(calls()))
+def test_no_leak_over_10000_calls(name):
+    f, args = calls()[name]
+    for _ in range(100):  # warm up caches (compiled fuzzy system, interned strings)
+        f()
+    gc.collect()
+    counts = [sys.getrefcount(a) for a in args]
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    for _ in range(CALLS):
+        f()
+    gc.collect()
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    assert [sys.getrefcount(a) for a in args] == counts
+    grown = sum(s.size_diff for s in after.compare_to(before, "filename"))
+    # A leak of one small object per call would be >= 10,000 x 16 bytes.
+    assert grown < 20_000, f"{grown} bytes more after {CALLS} calls"
