@@ -9,6 +9,7 @@ mod errors;
 mod fuzzy;
 mod mechanism;
 mod scenario;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -37,6 +38,7 @@ fn _spw(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<scenario::PyRunResult>()?;
+    m.add_class::<sim::PyPlant>()?;
     m.add_function(wrap_pyfunction!(scenario::compare, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::sweep, m)?)?;
     Ok(())

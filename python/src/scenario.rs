@@ -11,7 +11,7 @@ use spw::scenario::{RunOutput, Scenario, get_path};
 use spw::sim::LogRow;
 use toml::{Table, Value};
 
-use crate::convert::{from_json, from_toml, to_toml};
+use crate::convert::{ArrayArg, from_json, from_toml, run_rows, to_array, to_toml};
 use crate::errors::{file_error, from_anyhow, input, to_py};
 
 /// The values of one log row in the order of `timeseries.csv`'s columns
@@ -209,6 +209,48 @@ impl PyScenario {
         let sc = &self.scenario;
         let out = py.detach(|| sc.run(&mut |_| {})).map_err(to_py)?;
         run_result(py, &sc.name, &out)
+    }
+
+    /// The reference the controller follows, at times `t` (s; a number or a
+    /// 1-D array): a dict of `q` (rad), `qd` (rad/s), `qdd` (rad/s^2) and `p`
+    /// (m, the platform-centre reference), each of shape (3,) for a number
+    /// or (N, 3) for N times. Planned on the nominal mechanism, as the run's.
+    fn reference<'py>(&self, py: Python<'py>, t: ArrayArg<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sc = &self.scenario;
+        let times = t.as_array();
+        let single = times.ndim() == 0;
+        if times.ndim() > 1 {
+            return Err(input(format!(
+                "`t` must be a number or a 1-D array of times, got shape {}",
+                crate::convert::shape_text(times.shape())
+            )));
+        }
+        let times: Vec<f64> = times.iter().copied().collect();
+        let nominal = sc.nominal_mechanism().map_err(to_py)?;
+        let reference = sc.trajectory.build(&nominal, &sc.base_dir).map_err(to_py)?;
+        let n = times.len();
+        let out = run_rows(py, n, 12, single, |i, o| {
+            let t = times[i];
+            if !t.is_finite() {
+                return Err(spw::Error::NonFinite("t".into()));
+            }
+            let r = reference.joint_point(t)?;
+            let p = reference.task_position(t)?;
+            o[..3].copy_from_slice(r.q.as_slice());
+            o[3..6].copy_from_slice(r.qd.as_slice());
+            o[6..9].copy_from_slice(r.qdd.as_slice());
+            o[9..].copy_from_slice(p.as_slice());
+            Ok(())
+        })?;
+        let d = PyDict::new(py);
+        for (j, key) in ["q", "qd", "qdd", "p"].into_iter().enumerate() {
+            let col: Vec<f64> = out
+                .chunks(12)
+                .flat_map(|row| row[3 * j..3 * j + 3].iter().copied())
+                .collect();
+            d.set_item(key, to_array(py, col, single, n, &[3])?)?;
+        }
+        Ok(d)
     }
 
     fn __repr__(&self) -> String {
