@@ -1,0 +1,113 @@
+"""Timings of the Python package against its targets (issue 11), printed as a
+table for the README. A plain script, not a test: timings on a shared
+machine are not pass/fail. Run after `pip install ./python`:
+
+    python python/bench.py            # SPW_BIN or target/release/spw for the CLI timing
+
+Each number is the median of several repeats (the minimum is printed too).
+"""
+
+import os
+import pathlib
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+# This folder holds the package's source (python/spw) without its compiled
+# extension: import the installed package, not that.
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if pathlib.Path(p or ".").resolve() != HERE]
+import spw  # noqa: E402
+
+ROOT = HERE.parent
+
+
+def per_call(f, number, repeat=7):
+    """Median and minimum seconds per call of f over `repeat` batches of `number` calls."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            f()
+        times.append((time.perf_counter() - start) / number)
+    return statistics.median(times), min(times)
+
+
+def cli_run_time(cli, repeat):
+    """The CLI's own "simulated ... in X s wall clock" for the default experiment."""
+    times = []
+    with tempfile.TemporaryDirectory() as out:
+        for _ in range(repeat):
+            text = subprocess.run(
+                [cli, "simulate", "--no-figures", "--out", out], capture_output=True, text=True, check=True
+            ).stdout
+            times.append(float(re.search(r"simulated .* in ([0-9.]+) s wall clock", text).group(1)))
+    return statistics.median(times), min(times)
+
+
+def main():
+    rows = []
+    mech = spw.Mechanism()
+    full = spw.FullModel(mech)
+    q = spw.inverse_kinematics(mech, np.array([0.01, 0.02, 0.09]))
+    qd = np.array([0.3, -0.2, 0.1])
+    tau = np.array([0.06, 0.05, 0.05])
+    med, best = per_call(lambda: full.forward_dynamics(q, qd, tau), 20000)
+    rows.append(("FullModel.forward_dynamics, one (3,) state", med, best, 2e-6))
+
+    rng = np.random.default_rng(1)
+    p = np.column_stack([rng.uniform(-0.03, 0.03, 100_000), rng.uniform(-0.03, 0.03, 100_000),
+                         rng.uniform(0.08, 0.12, 100_000)])
+    qb = spw.inverse_kinematics(mech, p)
+    qdb = rng.uniform(-2, 2, (100_000, 3))
+    taub = rng.uniform(-0.1, 0.1, (100_000, 3))
+    med, best = per_call(lambda: full.forward_dynamics(qb, qdb, taub), 1, repeat=9)
+    rows.append(("FullModel.forward_dynamics, batch of 100,000", med, best, 50e-3))
+
+    sc = spw.Scenario.default()
+    q0 = sc.reference(0.0)["q"]
+    hold = full.gravity(q0)  # holds the wrist near where it starts
+
+    def advancing(plant, calls=100):
+        """`calls` periods of 1 ms from a reset (a reset is about one call)."""
+
+        def f():
+            plant.reset(q0, np.zeros(3))
+            for k in range(calls):
+                plant.advance(hold, 1e-3, t=k * 1e-3)
+
+        return lambda: f(), calls
+
+    f, calls = advancing(spw.Plant(sc))
+    med, best = per_call(f, 20)
+    rows.append(("Plant.advance, 1 ms, paper integrator (RK4, 0.1 ms: 10 steps)", med / calls, best / calls, None))
+    coarse = spw.Scenario.default()
+    coarse.set("sim.integrator", {"kind": "rk4", "step": 1e-3})
+    f, calls = advancing(spw.Plant(coarse))
+    med, best = per_call(f, 50)
+    rows.append(("Plant.advance, 1 ms, RK4 at 1 ms (1 step)", med / calls, best / calls, 5e-6))
+
+    py_med, py_best = per_call(lambda: sc.run(), 1, repeat=7)
+    rows.append(("Scenario.run(), the default experiment", py_med, py_best, None))
+    cli = os.environ.get("SPW_BIN") or str(ROOT / "target" / "release" / "spw")
+    cli_med, cli_best = cli_run_time(cli, 7)
+    rows.append(("`spw simulate` of the same (its own wall-clock figure)", cli_med, cli_best, None))
+
+    def fmt(s):
+        return f"{s * 1e6:.2f} us" if s < 1e-3 else f"{s * 1e3:.1f} ms"
+
+    print("| what | median | best | target |")
+    print("|---|---|---|---|")
+    for name, med, best, target in rows:
+        print(f"| {name} | {fmt(med)} | {fmt(best)} | {'<= ' + fmt(target) if target else ''} |")
+    print(f"\nScenario.run() / CLI: {py_med / cli_med:.3f} (median), {py_best / cli_best:.3f} (best); target <= 1.10")
+    print(f"Python {sys.version.split()[0]}, NumPy {np.__version__}, spw {spw.__version__}, {os.cpu_count()} cores")
+
+
+if __name__ == "__main__":
+    main()
