@@ -81,7 +81,11 @@ impl PyModel {
         qd: ArrayArg<'py>,
         qdd: ArrayArg<'py>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (q, qd, qdd) = (rows("q", &q, 3)?, rows("qd", &qd, 3)?, rows("qdd", &qdd, 3)?);
+        let (q, qd, qdd) = (
+            rows("q", &q, 3)?,
+            rows("qd", &qd, 3)?,
+            rows("qdd", &qdd, 3)?,
+        );
         let (single, n) = agree(&[("q", &q), ("qd", &qd), ("qdd", &qdd)])?;
         let m = self.model.as_ref();
         let out = run_rows(py, n, 3, single, |i, o| {
@@ -100,7 +104,11 @@ impl PyModel {
         qd: ArrayArg<'py>,
         tau: ArrayArg<'py>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (q, qd, tau) = (rows("q", &q, 3)?, rows("qd", &qd, 3)?, rows("tau", &tau, 3)?);
+        let (q, qd, tau) = (
+            rows("q", &q, 3)?,
+            rows("qd", &qd, 3)?,
+            rows("tau", &tau, 3)?,
+        );
         let (single, n) = agree(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
         let m = self.model.as_ref();
         let out = run_rows(py, n, 3, single, |i, o| {
@@ -170,23 +178,24 @@ impl PyFullModel {
             Some(m) => m.get().mech.clone(),
             None => spw::Mechanism::new(spw::MechanismParams::default()).map_err(to_py)?,
         };
-        let mechanism = if payload_mass.is_some() || payload_offset.is_some() || payload_inertia.is_some() {
-            let old = base.payload().cloned().unwrap_or(Payload {
-                mass: 0.0,
-                offset: Vector3::zeros(),
-                inertia: Matrix3::zeros(),
-            });
-            let payload = Payload {
-                mass: payload_mass.unwrap_or(old.mass),
-                offset: payload_offset.map(Vector3::from).unwrap_or(old.offset),
-                inertia: payload_inertia
-                    .map(|r| Matrix3::from_fn(|i, j| r[i][j]))
-                    .unwrap_or(old.inertia),
+        let mechanism =
+            if payload_mass.is_some() || payload_offset.is_some() || payload_inertia.is_some() {
+                let old = base.payload().cloned().unwrap_or(Payload {
+                    mass: 0.0,
+                    offset: Vector3::zeros(),
+                    inertia: Matrix3::zeros(),
+                });
+                let payload = Payload {
+                    mass: payload_mass.unwrap_or(old.mass),
+                    offset: payload_offset.map(Vector3::from).unwrap_or(old.offset),
+                    inertia: payload_inertia
+                        .map(|r| Matrix3::from_fn(|i, j| r[i][j]))
+                        .unwrap_or(old.inertia),
+                };
+                base.with_payload(Some(payload)).map_err(to_py)?
+            } else {
+                base
             };
-            base.with_payload(Some(payload)).map_err(to_py)?
-        } else {
-            base
-        };
         let model: Arc<dyn Dynamics> = Arc::new(FullModel::new(mechanism.clone()));
         Ok(PyClassInitializer::from(PyModel {
             model,

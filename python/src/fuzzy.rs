@@ -29,7 +29,9 @@ pub struct PyFuzzySystem {
 
 impl PyFuzzySystem {
     fn new(system: FuzzySystem) -> PyResult<Self> {
-        system.validate().map_err(|e| FisError::new_err(e.to_string()))?;
+        system
+            .validate()
+            .map_err(|e| FisError::new_err(e.to_string()))?;
         Ok(PyFuzzySystem {
             system,
             compiled: Mutex::new(None),
@@ -37,7 +39,10 @@ impl PyFuzzySystem {
     }
 
     fn compiled(&self, resolution: Resolution) -> PyResult<Arc<CompiledSystem>> {
-        let mut slot = self.compiled.lock().map_err(|_| input("fuzzy system lock poisoned"))?;
+        let mut slot = self
+            .compiled
+            .lock()
+            .map_err(|_| input("fuzzy system lock poisoned"))?;
         if let Some(c) = slot.as_ref()
             && c.resolution() == resolution
         {
@@ -78,8 +83,8 @@ impl PyFuzzySystem {
     fn load(path: PathBuf) -> PyResult<Self> {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| file_error(format!("reading {}: {e}", path.display())))?;
-        let system = read_fis(&text)
-            .map_err(|e| FisError::new_err(format!("{}: {e}", path.display())))?;
+        let system =
+            read_fis(&text).map_err(|e| FisError::new_err(format!("{}: {e}", path.display())))?;
         PyFuzzySystem::new(system)
     }
 
@@ -226,7 +231,10 @@ impl PyFuzzySystem {
             };
             WS.with(|cell| {
                 let mut cell = cell.borrow_mut();
-                if cell.as_ref().is_none_or(|(c, _)| !Arc::ptr_eq(c, &compiled)) {
+                if cell
+                    .as_ref()
+                    .is_none_or(|(c, _)| !Arc::ptr_eq(c, &compiled))
+                {
                     *cell = Some((compiled.clone(), compiled.workspace()));
                 }
                 let (_, ws) = cell.as_mut().expect("set above");

@@ -18,7 +18,10 @@ fn _spw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("SpwError", py.get_type::<errors::SpwError>())?;
-    m.add("UnreachableError", py.get_type::<errors::UnreachableError>())?;
+    m.add(
+        "UnreachableError",
+        py.get_type::<errors::UnreachableError>(),
+    )?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;
     m.add("FisError", py.get_type::<errors::FisError>())?;
     m.add("NumericalError", py.get_type::<errors::NumericalError>())?;
@@ -39,6 +42,7 @@ fn _spw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<scenario::PyRunResult>()?;
     m.add_class::<sim::PyPlant>()?;
+    m.add_class::<sim::PySimulation>()?;
     m.add_function(wrap_pyfunction!(scenario::compare, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::sweep, m)?)?;
     Ok(())

@@ -3,7 +3,9 @@
 use nalgebra::Vector3;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use spw::kinematics::{KinematicsData, KneeMode, WorkingMode, forward_kinematics, inverse_kinematics};
+use spw::kinematics::{
+    KinematicsData, KneeMode, WorkingMode, forward_kinematics, inverse_kinematics,
+};
 use spw::{Mechanism, MechanismConfig};
 
 use crate::convert::{ArrayArg, from_toml, rows, run_rows, to_array, to_toml, vec3};

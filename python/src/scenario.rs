@@ -15,14 +15,14 @@ use crate::convert::{ArrayArg, from_json, from_toml, run_rows, to_array, to_toml
 use crate::errors::{file_error, from_anyhow, input, to_py};
 
 /// The values of one log row in the order of `timeseries.csv`'s columns
-/// (`saturated` as 0.0 or 1.0).
+/// (`saturated` as 0.0 or 1.0; the gains NaN for a controller without PD
+/// gains, whose CSV columns are empty).
 pub fn row_values(r: &LogRow) -> Vec<f64> {
     let mut v = Vec::with_capacity(40);
     v.push(r.t);
     for i in 0..3 {
-        v.extend([
-            r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i], r.kp[i], r.kd[i],
-        ]);
+        let (kp, kd) = r.gains.map_or((f64::NAN, f64::NAN), |g| (g.kp[i], g.kd[i]));
+        v.extend([r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i], kp, kd]);
     }
     v.extend([
         r.p_ref.x,
@@ -46,7 +46,11 @@ pub fn columns() -> Vec<String> {
 }
 
 /// A row as a dict of column -> float.
-pub fn row_dict<'py>(py: Python<'py>, names: &[String], r: &LogRow) -> PyResult<Bound<'py, PyDict>> {
+pub fn row_dict<'py>(
+    py: Python<'py>,
+    names: &[String],
+    r: &LogRow,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (k, v) in names.iter().zip(row_values(r)) {
         d.set_item(k, v)?;
@@ -73,7 +77,8 @@ pub fn timeseries<'py>(py: Python<'py>, rows: &[LogRow]) -> PyResult<Bound<'py, 
 /// A finished (or stopped) run of a scenario.
 ///
 /// `timeseries`: dict of the columns of `timeseries.csv` (one value per
-/// control step, SI, float64 arrays; `saturated` is 0.0 or 1.0);
+/// control step, SI, float64 arrays; `saturated` is 0.0 or 1.0; the gain
+/// columns `kp_i`, `kd_i` are NaN for a controller without PD gains);
 /// `summary`: dict of `summary.json` (metrics, status, failure, counts).
 #[pyclass(frozen, module = "spw", name = "RunResult")]
 pub struct PyRunResult {
@@ -96,7 +101,11 @@ impl PyRunResult {
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let n = self.timeseries.bind(py).get_item("t")?.map_or(0, |t| t.len().unwrap_or(0));
+        let n = self
+            .timeseries
+            .bind(py)
+            .get_item("t")?
+            .map_or(0, |t| t.len().unwrap_or(0));
         Ok(format!(
             "spw.RunResult(controller={:?}, control_steps={n}, completed={})",
             self.controller,
@@ -283,7 +292,9 @@ const COMPARE_METRICS: [&str; 11] = [
 
 /// The four controllers of `spw compare`, as `(name, label, controller table,
 /// estimate model)`: what `src/cli/compare.rs` runs, on the same plant and reference.
-fn compare_variants(base: &Scenario) -> spw::Result<Vec<(&'static str, &'static str, Table, &'static str)>> {
+fn compare_variants(
+    base: &Scenario,
+) -> spw::Result<Vec<(&'static str, &'static str, Table, &'static str)>> {
     let resolved = base.resolved_table()?;
     let ctl = resolved
         .get("controller")
@@ -323,9 +334,24 @@ fn compare_variants(base: &Scenario) -> spw::Result<Vec<(&'static str, &'static 
     };
     Ok(vec![
         ("pid", "PID (independent joints)", pid, "lumped"),
-        ("ct_pd", "computed-torque PD, lumped estimate", pd.clone(), "lumped"),
-        ("fuzzy_ct_pd", "fuzzy computed-torque PD, lumped estimate", fuzzy, "lumped"),
-        ("ct_pd_full", "computed-torque PD, full model (ideal)", pd, "full"),
+        (
+            "ct_pd",
+            "computed-torque PD, lumped estimate",
+            pd.clone(),
+            "lumped",
+        ),
+        (
+            "fuzzy_ct_pd",
+            "fuzzy computed-torque PD, lumped estimate",
+            fuzzy,
+            "lumped",
+        ),
+        (
+            "ct_pd_full",
+            "computed-torque PD, full model (ideal)",
+            pd,
+            "full",
+        ),
     ])
 }
 
@@ -355,7 +381,10 @@ pub fn compare<'py>(py: Python<'py>, sc: &Bound<'py, PyScenario>) -> PyResult<Bo
     let outputs: Vec<Result<RunOutput, String>> = py.detach(|| {
         scenarios
             .par_iter()
-            .map(|(_, label, s)| s.run(&mut |_| {}).map_err(|e| format!("running {label}: {e}")))
+            .map(|(_, label, s)| {
+                s.run(&mut |_| {})
+                    .map_err(|e| format!("running {label}: {e}"))
+            })
             .collect()
     });
     let rows = PyList::empty(py);
@@ -424,7 +453,10 @@ pub fn sweep<'py>(
     use spw::study::summary::Summary;
 
     if let Err(e) = std::fs::File::open(&path) {
-        return Err(file_error(format!("cannot read study {}: {e}", path.display())));
+        return Err(file_error(format!(
+            "cannot read study {}: {e}",
+            path.display()
+        )));
     }
     let study = spw::study::spec::Study::from_file(&path).map_err(from_anyhow)?;
     let total = study.run_count();

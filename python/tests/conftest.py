@@ -69,9 +69,10 @@ def tmp_out(tmp_path):
 
 
 def read_csv(path):
-    """A CSV file of numbers as dict column -> float64 array (exactly the printed doubles)."""
+    """A CSV file of numbers as dict column -> float64 array (exactly the
+    printed doubles; an empty field, a gain a controller does not have, is NaN)."""
     lines = pathlib.Path(path).read_text().splitlines()
     header = lines[0].split(",")
-    rows = [[float(x) for x in line.split(",")] for line in lines[1:]]
+    rows = [[float(x) if x else np.nan for x in line.split(",")] for line in lines[1:]]
     data = np.array(rows, dtype=np.float64)
     return {name: data[:, i] for i, name in enumerate(header)}

@@ -65,7 +65,7 @@ def test_plant_state_and_errors():
         plant.advance(np.zeros((2, 3)), 1e-3)
     with pytest.raises(spw.SpwError, match="non-finite number in `tau`"):
         plant.advance([np.nan, 0.0, 0.0], 1e-3)
-    with pytest.raises(spw.SpwError, match="`dt` must be a positive"):
+    with pytest.raises(spw.SpwError, match=r"invalid value for `dt`: -0.001 \(the time to hold the torque must be positive and finite\)"):
         plant.advance(np.zeros(3), -1e-3)
     with pytest.raises(spw.SingularError):
         plant.reset([np.pi / 2] * 3)

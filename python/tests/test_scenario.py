@@ -35,7 +35,7 @@ def test_default_run_equals_spw_simulate(cli, tmp_path):
     assert list(res.timeseries) == list(csv_cols)
     for k, v in csv_cols.items():
         assert res.timeseries[k].dtype == np.float64
-        assert np.array_equal(res.timeseries[k], v), k
+        assert np.array_equal(res.timeseries[k], v, equal_nan=True), k
     same_summary(res.summary, summary)
     assert res.completed and res.controller == "fuzzy CT-PD"
     assert spw.Scenario.load(PAPER).to_toml() == sc.to_toml()
@@ -56,7 +56,7 @@ def test_set_then_run_equals_the_file_spw_writes(cli, tmp_path):
     res = sc.run()
     csv_cols, summary = simulate(cli, path, tmp_path / "cli")
     for k, v in csv_cols.items():
-        assert np.array_equal(res.timeseries[k], v), k
+        assert np.array_equal(res.timeseries[k], v, equal_nan=True), k
     same_summary(res.summary, summary)
     assert res.timeseries["kp_1"][0] == 500.0 and len(res.timeseries["t"]) == 501
 
@@ -107,7 +107,7 @@ def test_compare_equals_spw_compare(cli, tmp_path):
                 assert str(value) == text, key
         run = table["runs"][ours["controller"]]
         cols = read_csv(tmp_path / "cmp" / ours["controller"] / "timeseries.csv")
-        assert all(np.array_equal(run.timeseries[k], v) for k, v in cols.items())
+        assert all(np.array_equal(run.timeseries[k], v, equal_nan=True) for k, v in cols.items())
 
 
 def test_sweep_equals_spw_sweep(cli, tmp_path):
