@@ -23,7 +23,23 @@ def calls():
     batch = np.tile(q, (4, 1))
     x = np.array([0.3, -0.2])
     bad = np.array([0.0, 0.0, 1.0])
+    sc = spw.Scenario.default()
+    plant = spw.Plant(sc)
+    q0 = sc.reference(0.0)["q"]
+    hold = full.gravity(q0)
+    plant.reset(q0, np.zeros(3))
+
+    def advance():
+        if plant.t > 0.05:
+            plant.reset(q0, np.zeros(3))
+        plant.advance(hold, 1e-3)
+
+    long = spw.Scenario.default()
+    long.set("sim.control_rate", 3000.0)  # 15,001 control steps: enough for every call
+    sim = spw.Simulation(long)
     return {
+        "plant_advance": (advance, (plant, hold)),
+        "simulation_step": (lambda: sim.step(), (sim,)),
         "forward_dynamics": (lambda: full.forward_dynamics(q, qd, tau), (full, q, qd, tau)),
         "batch_mass_matrix": (lambda: full.mass_matrix(batch), (full, batch)),
         "energy": (lambda: full.energy(q, qd), (full, q, qd)),

@@ -140,3 +140,23 @@ def test_sweep_equals_spw_sweep(cli, tmp_path):
         spw.sweep(study, runs=[99999])
     with pytest.raises(spw.FileError):
         spw.sweep(tmp_path / "missing.toml")
+
+
+def test_the_readme_example_runs():
+    """The README's Python example, as written, runs (from the repository's root)."""
+    import os
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Python", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, re.S)
+    assert blocks, "the README's Python section has no example"
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        scope = {}
+        exec(compile(blocks[0], "README.md", "exec"), scope)
+    finally:
+        os.chdir(cwd)
+    assert scope["res"].completed and scope["row"]["t"] == 5.0
+    assert scope["q"].shape == (3,) and scope["qdd"].shape == (3,)
