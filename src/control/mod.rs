@@ -7,12 +7,14 @@
 //! and the reference, and allocates nothing per step. [`ControllerConfig`]
 //! is the serde form (a `[controller]` table) that builds any of them.
 
+mod adaptive;
 mod computed_torque;
 pub mod config;
 pub mod error_dynamics;
 mod fuzzy_ct;
 mod pid;
 
+pub use adaptive::{AdaptiveComputedTorque, AdaptiveGains, AdaptiveLaw};
 pub use computed_torque::ComputedTorque;
 pub use config::ControllerConfig;
 pub use fuzzy_ct::{FuzzyComputedTorque, FuzzyGains};

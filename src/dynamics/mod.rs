@@ -13,6 +13,7 @@ mod body;
 mod full;
 mod lumped;
 pub mod model_error;
+pub mod regressor;
 
 pub use full::FullModel;
 pub use lumped::{LumpedModel, LumpedVariant};

@@ -11,6 +11,7 @@ mod dynamics;
 mod fuzzy;
 mod kinematics;
 mod regression;
+mod regressor;
 mod report;
 mod scenario;
 mod sim;
