@@ -5,6 +5,7 @@
 //! after the defect. The allocation tests are a binary of their own
 //! (`tests/alloc`), since they replace the global allocator.
 
+mod adaptive;
 mod cli;
 mod control;
 mod dynamics;

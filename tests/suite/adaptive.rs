@@ -1,0 +1,264 @@
+//! Adaptive computed torque (`src/control/adaptive.rs`): along a run of the
+//! continuous-time law on a plant that is exactly `Y theta` for a constant
+//! true `theta`, Slotine and Li's Lyapunov function never increases and its
+//! decrease equals the integral of `s^T K_s s`; the tracking error and the
+//! payload's mass converge under the closed loop of the simulator; the
+//! settings are checked with messages that name the key.
+
+use nalgebra::Vector3;
+use spw::control::{AdaptiveComputedTorque, AdaptiveGains, Controller};
+use spw::dynamics::regressor::{LumpedParameters, ParameterVector, slotine_li_regressor};
+use spw::dynamics::{Dynamics, FullModel};
+use spw::kinematics::{KNEE_OUT, KinematicsData};
+use spw::sim::{Disturbance, Friction, Plant, SimSettings, simulate};
+use spw::trajectory::{Circle, JointTrajectory, PaperTrajectory, TaskSpace};
+use spw::{Mechanism, MechanismConfig};
+
+/// The estimate's mechanism: the defaults with the driven links lumped as the
+/// paper lumps them, so that the full model of the same machine is exactly
+/// the lumped model written as `Y theta`.
+fn lumped_like() -> MechanismConfig {
+    let d = Mechanism::default();
+    MechanismConfig {
+        driven_link_inertia: Some(d.params().driven_mass * d.link_length().powi(2) / 4.0),
+        ..Default::default()
+    }
+}
+
+/// The true machine: the same with a payload of 30 g off centre.
+fn with_payload(offset: [f64; 3]) -> Mechanism {
+    MechanismConfig {
+        payload_mass: Some(0.03),
+        payload_offset: Some(offset),
+        payload_inertia: Some([
+            [2e-6, 1e-7, -2e-7],
+            [1e-7, 3e-6, 3e-7],
+            [-2e-7, 3e-7, 1.5e-6],
+        ]),
+        ..lumped_like()
+    }
+    .build()
+    .unwrap()
+}
+
+fn true_theta(mech: &Mechanism) -> ParameterVector {
+    LumpedParameters::of_mechanism(mech)
+        .with_payload(mech.payload().unwrap())
+        .to_vector()
+}
+
+#[test]
+fn the_lyapunov_function_never_increases_and_falls_by_the_dissipated_power() {
+    let estimate = lumped_like().build().unwrap();
+    let truth = with_payload([0.004, -0.003, 0.012]);
+    let plant = FullModel::new(truth.clone());
+    let theta_true = true_theta(&truth);
+    let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&estimate));
+    // Every parameter adapts (the Lyapunov function holds all their errors).
+    for j in 0..gains.gamma.len() {
+        if gains.gamma[j] == 0.0 {
+            gains.gamma[j] = 2e-5;
+        }
+    }
+    let law = AdaptiveComputedTorque::new(estimate.clone(), gains).unwrap();
+    let reference = TaskSpace::new(estimate.clone(), PaperTrajectory::default(), KNEE_OUT);
+    let gamma = gains.gamma;
+
+    // Joint state, estimate: x = (q, qd, theta^), from an initial offset.
+    let start = reference.joint_point(0.0).unwrap();
+    let mut q = start.q + Vector3::new(0.02, -0.015, 0.01);
+    let mut qd = start.qd;
+    let mut theta = *law.nominal();
+    type Rate = (Vector3<f64>, Vector3<f64>, ParameterVector, f64);
+    // d/dt of the state, and s^T K_s s (the dissipation).
+    let rate = |t: f64, q: &Vector3<f64>, qd: &Vector3<f64>, th: &ParameterVector| -> Rate {
+        let r = reference.joint_point(t).unwrap();
+        let k = KinematicsData::compute(&estimate, q, qd).unwrap();
+        let out = law.law(&k, &r, th).unwrap();
+        let qr_d = r.qd + law.lambda().component_mul(&(r.q - q));
+        let qr_dd = r.qdd + law.lambda().component_mul(&(r.qd - qd));
+        let y = slotine_li_regressor(&estimate, &k, &qr_d, &qr_dd).unwrap();
+        let damping = out.s.dot(&(out.tau - y * th));
+        let qdd = plant.forward_dynamics(q, qd, &out.tau).unwrap();
+        (*qd, qdd, out.theta_rate, damping)
+    };
+    let lyapunov = |t: f64, q: &Vector3<f64>, qd: &Vector3<f64>, th: &ParameterVector| {
+        let r = reference.joint_point(t).unwrap();
+        let s = (r.qd - qd) + law.lambda().component_mul(&(r.q - q));
+        let m = plant.mass_matrix(q).unwrap();
+        let err = theta_true - th;
+        0.5 * s.dot(&(m * s)) + 0.5 * err.component_div(&gamma).dot(&err)
+    };
+
+    let h = 1e-4;
+    let v0 = lyapunov(0.0, &q, &qd, &theta);
+    let mut v = v0;
+    let mut dissipated = 0.0;
+    for step in 0..20_000 {
+        let t = step as f64 * h;
+        let k1 = rate(t, &q, &qd, &theta);
+        let k2 = rate(
+            t + h / 2.0,
+            &(q + h / 2.0 * k1.0),
+            &(qd + h / 2.0 * k1.1),
+            &(theta + h / 2.0 * k1.2),
+        );
+        let k3 = rate(
+            t + h / 2.0,
+            &(q + h / 2.0 * k2.0),
+            &(qd + h / 2.0 * k2.1),
+            &(theta + h / 2.0 * k2.2),
+        );
+        let k4 = rate(
+            t + h,
+            &(q + h * k3.0),
+            &(qd + h * k3.1),
+            &(theta + h * k3.2),
+        );
+        q += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        qd += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        theta += h / 6.0 * (k1.2 + 2.0 * k2.2 + 2.0 * k3.2 + k4.2);
+        dissipated += h / 6.0 * (k1.3 + 2.0 * k2.3 + 2.0 * k3.3 + k4.3);
+        let next = lyapunov(t + h, &q, &qd, &theta);
+        assert!(
+            next <= v * (1.0 + 1e-12),
+            "V rose from {v:e} to {next:e} at t = {}",
+            t + h
+        );
+        v = next;
+    }
+    assert!(v < 0.5 * v0, "V fell only from {v0:e} to {v:e}");
+    // V(T) - V(0) = -int s^T K_s s dt, to the integration's accuracy.
+    let balance = (v0 - v - dissipated).abs();
+    assert!(
+        balance <= 1e-6 * v0,
+        "V0 - V = {:e}, dissipated {dissipated:e}",
+        v0 - v
+    );
+}
+
+#[test]
+fn under_a_persistently_exciting_circle_the_error_vanishes_and_the_payload_mass_is_learnt() {
+    let estimate = lumped_like().build().unwrap();
+    let truth = with_payload([0.0, 0.0, 0.012]);
+    let theta_true = true_theta(&truth);
+    let plant = Plant::new(
+        FullModel::new(truth.clone()),
+        Friction::default(),
+        Disturbance::default(),
+    )
+    .unwrap();
+    let circle = Circle::new(
+        Vector3::new(0.005, -0.004, 0.1),
+        0.02,
+        Vector3::new(1.0, 2.0, 3.0),
+        2.5,
+        0.7,
+        12.0,
+        0.6,
+    )
+    .unwrap();
+    let reference = TaskSpace::new(estimate.clone(), circle, KNEE_OUT);
+    let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&estimate));
+    // The legs are as nominal here; the platform body's parameters adapt.
+    gains.gamma *= 10.0;
+    gains.gamma[0] = 0.0;
+    gains.gamma[1] = 0.0;
+    let mut adaptive = AdaptiveComputedTorque::new(estimate.clone(), gains).unwrap();
+    let result = simulate(
+        &plant,
+        &mut adaptive,
+        &reference,
+        &SimSettings::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(result.outcome, spw::sim::Outcome::Completed);
+    let late = result.rows.iter().filter(|r| r.t > 10.0);
+    let worst = late.map(|r| r.task_error).fold(0.0, f64::max);
+    assert!(
+        worst < 2e-5,
+        "task error over the last 2 s up to {worst:e} m"
+    );
+    let m = adaptive.theta()[2];
+    assert!(
+        (m - theta_true[2]).abs() < 1e-3 * theta_true[2],
+        "mass {m} vs {}",
+        theta_true[2]
+    );
+
+    // The same run under computed-torque PD with the nominal estimate keeps a
+    // steady error from the payload it does not know about.
+    let mut pd = spw::control::ComputedTorque::with_default_gains(std::sync::Arc::new(
+        spw::dynamics::LumpedModel::with_variant(
+            estimate.clone(),
+            spw::dynamics::LumpedVariant::Consistent,
+        )
+        .unwrap(),
+    ));
+    let result_pd = simulate(
+        &plant,
+        &mut pd,
+        &reference,
+        &SimSettings::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let worst_pd = result_pd
+        .rows
+        .iter()
+        .filter(|r| r.t > 10.0)
+        .map(|r| r.task_error)
+        .fold(0.0, f64::max);
+    assert!(
+        worst_pd > 50.0 * worst,
+        "PD {worst_pd:e} vs adaptive {worst:e}"
+    );
+}
+
+#[test]
+fn adaptive_gains_with_complex_roots_are_refused_by_name() {
+    let estimate = lumped_like().build().unwrap();
+    let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&estimate));
+    gains.kd = Vector3::new(40.0, 36.0, 40.0);
+    let e = AdaptiveComputedTorque::new(estimate.clone(), gains)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`kd`") && e.contains("joint 2") && e.contains("K_D >= 40"),
+        "{e}"
+    );
+    gains.kd = Vector3::repeat(40.0);
+    gains.gamma[2] = -1.0;
+    let e = AdaptiveComputedTorque::new(estimate.clone(), gains)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gamma.platform_mass"), "{e}");
+    gains.gamma[2] = 1.0;
+    gains.theta_max[2] = 0.01;
+    let e = AdaptiveComputedTorque::new(estimate, gains)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("theta_max.platform_mass") && e.contains("hold the nominal"),
+        "{e}"
+    );
+}
+
+#[test]
+fn lambda_and_k_reproduce_the_pd_error_equation() {
+    let estimate = lumped_like().build().unwrap();
+    let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&estimate));
+    gains.kp = Vector3::new(400.0, 300.0, 100.0);
+    gains.kd = Vector3::new(40.0, 50.0, 100.0);
+    let (lambda, k) = gains.factor().unwrap();
+    for i in 0..3 {
+        assert!((lambda[i] + k[i] - gains.kd[i]).abs() < 1e-12 * gains.kd[i]);
+        assert!((lambda[i] * k[i] - gains.kp[i]).abs() < 1e-12 * gains.kp[i]);
+        assert!(lambda[i] <= k[i]);
+    }
+    let mut c = AdaptiveComputedTorque::new(estimate, gains).unwrap();
+    c.reset();
+    assert_eq!(c.theta(), c.nominal());
+    assert_eq!(c.name(), "adaptive CT");
+}
