@@ -23,7 +23,14 @@ use serde::de::{self, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::fuzzy_ct::check_shape;
-use super::{ComputedTorque, Controller, FuzzyComputedTorque, FuzzyGains, Pid, PidGains};
+use super::{
+    AdaptiveComputedTorque, AdaptiveGains, ComputedTorque, Controller, FuzzyComputedTorque,
+    FuzzyGains, Pid, PidGains,
+};
+use crate::dynamics::regressor::{
+    LumpedParameters, N_PARAMETERS, PARAMETER_NAMES, ParameterVector,
+};
+use crate::mechanism::Mechanism;
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::fuzzy::{CompiledSystem, MATLAB_SAMPLES, Resolution, default_self_tuning, load_fis};
@@ -106,6 +113,8 @@ pub enum ControllerConfig {
     ComputedTorque(ComputedTorqueConfig),
     /// Computed torque with the fuzzy self-tuning PD of Fig. 6.
     FuzzyComputedTorque(FuzzyComputedTorqueConfig),
+    /// Slotine-Li adaptive computed torque on the lumped model as `Y theta`.
+    AdaptiveComputedTorque(AdaptiveComputedTorqueConfig),
 }
 
 /// The paper's controller: fuzzy self-tuning computed torque on the lumped estimate.
@@ -245,6 +254,117 @@ impl FuzzyComputedTorqueConfig {
     }
 }
 
+/// One optional value per lumped parameter (the names of
+/// [`PARAMETER_NAMES`]): a TOML table such as `{ platform_mass = 1.0 }`
+/// that overrides the defaults of the parameters it names.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ParameterValues {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_inertia: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub master_moment: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub platform_mass: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_moment_x: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_moment_y: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_moment_z: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_xx: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_yy: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_zz: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_xy: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_xz: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_yz: Option<f64>,
+}
+
+impl ParameterValues {
+    /// The given values in the order of [`PARAMETER_NAMES`].
+    fn as_array(&self) -> [Option<f64>; N_PARAMETERS] {
+        [
+            self.joint_inertia,
+            self.master_moment,
+            self.platform_mass,
+            self.first_moment_x,
+            self.first_moment_y,
+            self.first_moment_z,
+            self.inertia_xx,
+            self.inertia_yy,
+            self.inertia_zz,
+            self.inertia_xy,
+            self.inertia_xz,
+            self.inertia_yz,
+        ]
+    }
+
+    /// `base` with the given values in place of its own.
+    pub fn apply(&self, base: &ParameterVector) -> ParameterVector {
+        let mut out = *base;
+        for (slot, v) in out.iter_mut().zip(self.as_array()) {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        }
+        out
+    }
+}
+
+/// `kind = "adaptive_computed_torque"`: Slotine-Li adaptive computed torque
+/// (docs/control.md). `kp`, `kd` are the PD's gains it reproduces with exact
+/// parameters (1/s^2, 1/s; `kd^2 >= 4 kp`); `gamma`, `theta_min`,
+/// `theta_max` override the defaults per parameter; `sigma` (1/s) is the
+/// leakage to the nominal estimate, `dead_zone` (rad/s) the size of `s`
+/// below which nothing adapts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdaptiveComputedTorqueConfig {
+    pub kp: JointValues,
+    pub kd: JointValues,
+    pub gamma: ParameterValues,
+    pub theta_min: ParameterValues,
+    pub theta_max: ParameterValues,
+    pub sigma: f64,
+    pub dead_zone: f64,
+}
+
+impl Default for AdaptiveComputedTorqueConfig {
+    fn default() -> Self {
+        AdaptiveComputedTorqueConfig {
+            kp: JointValues::splat(ComputedTorque::DEFAULT_KP),
+            kd: JointValues::splat(ComputedTorque::DEFAULT_KD),
+            gamma: ParameterValues::default(),
+            theta_min: ParameterValues::default(),
+            theta_max: ParameterValues::default(),
+            sigma: 0.0,
+            dead_zone: 0.0,
+        }
+    }
+}
+
+impl AdaptiveComputedTorqueConfig {
+    /// The gains for an estimate on `mech`: the defaults of
+    /// [`AdaptiveGains::defaults_for`] with this table's values.
+    pub fn gains(&self, mech: &Mechanism) -> AdaptiveGains {
+        let mut g = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(mech));
+        g.kp = self.kp.to_vector();
+        g.kd = self.kd.to_vector();
+        g.gamma = self.gamma.apply(&g.gamma);
+        g.theta_min = self.theta_min.apply(&g.theta_min);
+        g.theta_max = self.theta_max.apply(&g.theta_max);
+        g.sigma = self.sigma;
+        g.dead_zone = self.dead_zone;
+        g
+    }
+}
+
 /// Puts the config's table name in front of a parameter error's key.
 fn in_table(e: Error) -> Error {
     match e {
@@ -264,6 +384,7 @@ impl ControllerConfig {
             ControllerConfig::Pid(_) => "pid",
             ControllerConfig::ComputedTorque(_) => "computed_torque",
             ControllerConfig::FuzzyComputedTorque(_) => "fuzzy_computed_torque",
+            ControllerConfig::AdaptiveComputedTorque(_) => "adaptive_computed_torque",
         }
     }
 
@@ -272,7 +393,9 @@ impl ControllerConfig {
     pub fn uses_estimate(&self) -> bool {
         match self {
             ControllerConfig::Pid(c) => c.gravity_feedforward,
-            ControllerConfig::ComputedTorque(_) | ControllerConfig::FuzzyComputedTorque(_) => true,
+            ControllerConfig::ComputedTorque(_)
+            | ControllerConfig::FuzzyComputedTorque(_)
+            | ControllerConfig::AdaptiveComputedTorque(_) => true,
         }
     }
 
@@ -288,6 +411,17 @@ impl ControllerConfig {
                 .gains()
                 .validate()
                 .and_then(|()| Resolution::from_samples(c.samples).map(|_| ())),
+            ControllerConfig::AdaptiveComputedTorque(c) => {
+                // The box is checked against the nominal when the estimate is known.
+                c.gains(&Mechanism::default()).factor().map(|_| ()).and_then(|()| {
+                    for (key, v) in [("sigma", c.sigma), ("dead_zone", c.dead_zone)] {
+                        if !(v.is_finite() && v >= 0.0) {
+                            return Err(Error::invalid(key, v, "must be finite and at least 0"));
+                        }
+                    }
+                    Ok(())
+                })
+            }
         }
         .map_err(in_table)
     }
@@ -318,6 +452,11 @@ impl ControllerConfig {
             ControllerConfig::FuzzyComputedTorque(c) => {
                 let system = Arc::new(c.compile_system(base_dir)?);
                 Box::new(FuzzyComputedTorque::new(estimate, system, c.gains()).map_err(in_table)?)
+            }
+            ControllerConfig::AdaptiveComputedTorque(c) => {
+                let mech = estimate.mechanism().clone();
+                let gains = c.gains(&mech);
+                Box::new(AdaptiveComputedTorque::new(mech, gains).map_err(in_table)?)
             }
         })
     }
