@@ -285,10 +285,10 @@ impl Controller for AdaptiveComputedTorque {
         // (the Gamma-metric projection, since Gamma is diagonal).
         let next = self.theta + dt * law.theta_rate;
         self.set_theta(&next);
+        // No PD gains: K_P, K_D only set Lambda and K.
         Ok(ControlOutput {
             tau: law.tau,
-            kp: self.gains.kp,
-            kd: self.gains.kd,
+            gains: None,
         })
     }
 }
