@@ -5,6 +5,7 @@
 //! after the defect. The allocation tests are a binary of their own
 //! (`tests/alloc`), since they replace the global allocator.
 
+mod adaptive;
 mod cli;
 mod control;
 mod dynamics;
@@ -16,6 +17,7 @@ mod fuzzy;
 mod kinematics;
 mod readme;
 mod regression;
+mod regressor;
 mod report;
 mod scenario;
 mod sim;
