@@ -197,6 +197,12 @@ impl<T> IoContext<T> for std::io::Result<T> {
     }
 }
 
+impl From<std::num::ParseFloatError> for Error {
+    fn from(e: std::num::ParseFloatError) -> Self {
+        Error::InvalidInput(format!("not a number: {e}"))
+    }
+}
+
 impl From<std::str::Utf8Error> for Error {
     fn from(e: std::str::Utf8Error) -> Self {
         Error::InvalidInput(format!("not UTF-8 text: {e}"))
@@ -261,7 +267,8 @@ macro_rules! bail {
 /// Returns early with an [`Error::InvalidInput`] unless the condition holds.
 macro_rules! ensure {
     ($cond:expr, $($arg:tt)*) => {
-        if !$cond {
+        let holds: bool = $cond;
+        if !holds {
             $crate::error::bail!($($arg)*);
         }
     };

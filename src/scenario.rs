@@ -280,10 +280,10 @@ fn key_error<T: for<'de> Deserialize<'de>>(
             .and_then(Value::as_table)
             .cloned()
             .unwrap_or_default();
-        if let Some(kind) = mine.get("kind") {
-            if alone.get("kind") != Some(kind) {
-                alone = Table::from_iter([("kind".to_string(), kind.clone())]);
-            }
+        if let Some(kind) = mine.get("kind")
+            && alone.get("kind") != Some(kind)
+        {
+            alone = Table::from_iter([("kind".to_string(), kind.clone())]);
         }
         if set_path(&mut alone, &path, value.clone()).is_err() {
             continue;

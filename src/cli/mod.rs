@@ -20,9 +20,11 @@ macro_rules! say {
 
 mod compare;
 mod eval;
+mod export;
 mod fuzzy;
 mod kinematics;
 mod model_error;
+mod report;
 mod simulate;
 mod study;
 
@@ -70,6 +72,13 @@ enum Command {
     Sweep(study::SweepArgs),
     /// Choose controller settings that minimise a study's [tune] objective over its draws.
     Tune(study::TuneArgs),
+    /// Export the wrist and its controller: FMI 2.0 co-simulation FMUs, a MuJoCo MJCF model.
+    Export {
+        #[command(subcommand)]
+        cmd: export::ExportCommand,
+    },
+    /// Rebuild report.html (3D view, interactive plots) from the files of a run or comparison.
+    Report(report::ReportArgs),
     /// Machine-readable interface: JSON Lines requests on stdin, one JSON reply per line on stdout.
     Eval,
 }
@@ -89,6 +98,8 @@ impl Command {
             Command::Sweep(_) => "sweep",
             Command::Tune(_) => "tune",
             Command::Eval => "eval",
+            Command::Export { .. } => "export",
+            Command::Report(_) => "report",
         }
     }
 }
@@ -129,6 +140,8 @@ pub fn main() -> ExitCode {
         Command::Compare(a) => compare::compare(a),
         Command::Sweep(a) => study::sweep(a),
         Command::Tune(a) => study::tune(a),
+        Command::Export { cmd } => export::run(cmd),
+        Command::Report(a) => report::report(a),
         Command::Eval => eval::run(),
     };
     match result {

@@ -104,6 +104,12 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let out = run_with_progress(&scenario, &scenario.name).context("running the scenario")?;
     let dir = StagedDir::new(&target)?;
     run::write_run_files(&dir.path(""), &scenario, &out, figures_on)?;
+    if figures_on && !out.result.rows.is_empty() {
+        dir.write(
+            "report.html",
+            spw::report::html::simulate_page(&scenario, &out)?.as_bytes(),
+        )?;
+    }
     let written = dir.commit()?;
     print_summary(&scenario, &out, &written);
     if let Outcome::Stopped { message, .. } = &out.result.outcome {

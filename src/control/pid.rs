@@ -110,6 +110,11 @@ impl Pid {
         self.integral
     }
 
+    /// Restores the integrator state (a co-simulation master rolling back).
+    pub fn set_integral(&mut self, integral: Vector3<f64>) {
+        self.integral = integral;
+    }
+
     /// Whether the command includes the gravity feed-forward.
     pub fn has_gravity_feedforward(&self) -> bool {
         self.gravity.is_some()
@@ -162,10 +167,6 @@ impl Controller for Pid {
             }
         }
         self.integral = integral;
-        Ok(ControlOutput {
-            tau,
-            kp: g.kp,
-            kd: g.kd,
-        })
+        Ok(ControlOutput::with_gains(tau, g.kp, g.kd))
     }
 }

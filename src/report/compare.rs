@@ -50,7 +50,7 @@ pub fn variants(base: &Scenario) -> Result<Vec<Variant>> {
     let pd_gains = match &base.controller {
         ControllerConfig::ComputedTorque(c) => Some((c.kp, c.kd)),
         ControllerConfig::FuzzyComputedTorque(c) => Some((c.kp, c.kd)),
-        ControllerConfig::Pid(_) => None,
+        _ => None,
     };
     let pd = ControllerConfig::ComputedTorque(match pd_gains {
         Some((kp, kd)) => ComputedTorqueConfig { kp, kd },
@@ -112,6 +112,8 @@ pub struct Comparison {
     pub name: String,
     /// The settling band of the runs, m.
     pub settling_band: f64,
+    /// What makes the ideal run depart from eq. 28 in this scenario.
+    pub departure_causes: Vec<&'static str>,
     pub runs: Vec<(Variant, RunOutput)>,
 }
 
@@ -161,6 +163,7 @@ pub fn compare(base: &Scenario) -> Result<Comparison> {
     Ok(Comparison {
         name: base.name.clone(),
         settling_band: base.sim.settling_band,
+        departure_causes: departure_causes(base),
         runs: variants.into_iter().zip(outputs).collect(),
     })
 }
@@ -231,8 +234,11 @@ impl Comparison {
                 md,
                 "{}: the joint error departs from the solution of e'' + K_D e' + K_P e = 0 (eq. 28) from its \
                  initial condition by at most {:.3e} rad, against an initial error of {:.3e} rad \
-                 (what is left comes from the zero-order hold at the control rate).",
-                c.label, c.deviation, c.initial_error
+                 (what is left comes from {}).",
+                c.label,
+                c.deviation,
+                c.initial_error,
+                self.departure_causes.join(", ")
             );
         }
         md
@@ -275,9 +281,53 @@ impl Comparison {
                 dir,
                 "errors",
             )?;
+            let runs: Vec<_> = self
+                .runs
+                .iter()
+                .map(|(v, o)| (v.key, v.label, &v.scenario, o))
+                .collect();
+            let page = super::html::compare_page(&self.name, &runs)?;
+            let path = dir.join("report.html");
+            std::fs::write(&path, page).io("writing", &path)?;
         }
         Ok(())
     }
+}
+
+/// What makes the ideal computed torque depart from its error equation in
+/// this scenario (the footnote of compare.md): the hold, and whatever the
+/// full model does not know or the loop adds.
+pub fn departure_causes(base: &Scenario) -> Vec<&'static str> {
+    let mut causes = Vec::new();
+    if base.sim.hold == crate::sim::Hold::ZeroOrder {
+        causes.push("the zero-order hold at the control rate");
+    }
+    let plant = &base.plant.overrides;
+    if plant.has_payload_keys() {
+        causes.push("the payload the model does not know");
+    }
+    let mut without_payload = plant.clone();
+    without_payload.payload_mass = None;
+    without_payload.payload_offset = None;
+    without_payload.payload_inertia = None;
+    if without_payload != crate::MechanismConfig::default()
+        || base.estimate.overrides != crate::MechanismConfig::default()
+    {
+        causes.push("the plant parameters the model gets wrong");
+    }
+    if base.plant.friction != crate::sim::plant::Friction::default() {
+        causes.push("friction");
+    }
+    if !base.plant.disturbance.is_zero() {
+        causes.push("the disturbance");
+    }
+    if base.sim.sensors != crate::sim::sensors::SensorConfig::default() {
+        causes.push("the sensors");
+    }
+    if causes.is_empty() {
+        causes.push("the integrator's truncation error");
+    }
+    causes
 }
 
 fn status(out: &RunOutput) -> &'static str {
@@ -292,12 +342,13 @@ fn status(out: &RunOutput) -> &'static str {
 /// eq. 28 with the run's own (constant) gains, and the largest initial error.
 fn deviation_from_error_equation(rows: &[LogRow]) -> Option<(f64, f64)> {
     let first = rows.first()?;
+    let gains = first.gains?;
     let e0 = first.q_ref - first.q;
     let v0 = first.qd_ref - first.qd;
     let mut worst = 0.0f64;
     for r in rows {
         for i in 0..3 {
-            let exact = pd_error_response(first.kp[i], first.kd[i], e0[i], v0[i], r.t - first.t);
+            let exact = pd_error_response(gains.kp[i], gains.kd[i], e0[i], v0[i], r.t - first.t);
             worst = worst.max((r.q_ref[i] - r.q[i] - exact).abs());
         }
     }

@@ -3,9 +3,10 @@
 pub mod compare;
 pub mod figures;
 pub mod font;
+pub mod html;
 pub mod metrics;
 pub mod model_error;
 pub mod output;
 pub mod plot;
 pub mod run;
-pub mod workspace;
+pub mod surface;

@@ -30,7 +30,7 @@ fn sibling(path: &Path, suffix: &str) -> Result<PathBuf> {
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    fs::create_dir_all(dir).io("creating folder", &dir)?;
+    fs::create_dir_all(dir).io("creating folder", dir)?;
     let name = path
         .file_name()
         .with_context(|| format!("{} does not end in a file or folder name", path.display()))?;
@@ -99,14 +99,14 @@ pub fn check_output_dir(target: &Path, force: bool) -> Result<()> {
         Err(e) => return Err(Error::io("reading", target, e)),
         Ok(m) => m,
     };
-    if let (Ok(cwd), Ok(abs)) = (std::env::current_dir(), fs::canonicalize(target)) {
-        if cwd.starts_with(&abs) {
-            return Err(Error::OutputRefused(format!(
-                "refusing to write the output folder {}: it is the current folder or one of its parents, \
-                 which spw never replaces; choose another --out (a new folder)",
-                target.display()
-            )));
-        }
+    if let (Ok(cwd), Ok(abs)) = (std::env::current_dir(), fs::canonicalize(target))
+        && cwd.starts_with(&abs)
+    {
+        return Err(Error::OutputRefused(format!(
+            "refusing to write the output folder {}: it is the current folder or one of its parents, \
+             which spw never replaces; choose another --out (a new folder)",
+            target.display()
+        )));
     }
     if force {
         return Ok(());

@@ -379,7 +379,7 @@ const JOURNAL: &str = "journal.csv";
 /// Reads a journal, dropping a last line cut short by an interruption (and
 /// truncating the file to its complete lines).
 fn read_journal(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>> {
-    let bytes = fs::read(path).io("reading", &path)?;
+    let bytes = fs::read(path).io("reading", path)?;
     let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let text = std::str::from_utf8(&bytes[..complete])
         .with_context(|| format!("{}: not UTF-8", path.display()))?;
@@ -388,7 +388,7 @@ fn read_journal(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>> {
             .write(true)
             .open(path)
             .and_then(|f| f.set_len(complete as u64))
-            .io("truncating", &path)?;
+            .io("truncating", path)?;
     }
     if text.is_empty() {
         atomic_write(path, journal_header(m).as_bytes())?;
@@ -432,7 +432,7 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
     match lock.try_lock() {
         Ok(()) => {
             // The holder's process id, for the message of a sweep that finds it locked.
-            let _ = (&lock)
+            let _ = lock
                 .set_len(0)
                 .and_then(|()| (&lock).write_all(std::process::id().to_string().as_bytes()));
         }

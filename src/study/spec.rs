@@ -290,7 +290,7 @@ pub fn value_number(v: &Value) -> Option<f64> {
 impl Study {
     /// Reads a study file; a relative `base` is resolved against its folder.
     pub fn from_file(path: &Path) -> Result<Study> {
-        let text = std::fs::read_to_string(path).io("cannot read study", &path)?;
+        let text = std::fs::read_to_string(path).io("cannot read study", path)?;
         let dir = path
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
