@@ -27,13 +27,11 @@ use super::{
     AdaptiveComputedTorque, AdaptiveGains, ComputedTorque, Controller, FuzzyComputedTorque,
     FuzzyGains, Pid, PidGains,
 };
-use crate::dynamics::regressor::{
-    LumpedParameters, N_PARAMETERS, PARAMETER_NAMES, ParameterVector,
-};
-use crate::mechanism::Mechanism;
 use crate::dynamics::Dynamics;
+use crate::dynamics::regressor::{LumpedParameters, N_PARAMETERS, ParameterVector};
 use crate::error::{Error, Result};
 use crate::fuzzy::{CompiledSystem, MATLAB_SAMPLES, Resolution, default_self_tuning, load_fis};
+use crate::mechanism::Mechanism;
 
 /// A per-joint value that TOML and JSON may give as one number (all joints)
 /// or an array of three. It serialises as the array.
@@ -413,14 +411,21 @@ impl ControllerConfig {
                 .and_then(|()| Resolution::from_samples(c.samples).map(|_| ())),
             ControllerConfig::AdaptiveComputedTorque(c) => {
                 // The box is checked against the nominal when the estimate is known.
-                c.gains(&Mechanism::default()).factor().map(|_| ()).and_then(|()| {
-                    for (key, v) in [("sigma", c.sigma), ("dead_zone", c.dead_zone)] {
-                        if !(v.is_finite() && v >= 0.0) {
-                            return Err(Error::invalid(key, v, "must be finite and at least 0"));
+                c.gains(&Mechanism::default())
+                    .factor()
+                    .map(|_| ())
+                    .and_then(|()| {
+                        for (key, v) in [("sigma", c.sigma), ("dead_zone", c.dead_zone)] {
+                            if !(v.is_finite() && v >= 0.0) {
+                                return Err(Error::invalid(
+                                    key,
+                                    v,
+                                    "must be finite and at least 0",
+                                ));
+                            }
                         }
-                    }
-                    Ok(())
-                })
+                        Ok(())
+                    })
             }
         }
         .map_err(in_table)
