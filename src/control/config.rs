@@ -112,7 +112,7 @@ pub enum ControllerConfig {
     /// Computed torque with the fuzzy self-tuning PD of Fig. 6.
     FuzzyComputedTorque(FuzzyComputedTorqueConfig),
     /// Slotine-Li adaptive computed torque on the lumped model as `Y theta`.
-    AdaptiveComputedTorque(AdaptiveComputedTorqueConfig),
+    AdaptiveComputedTorque(Box<AdaptiveComputedTorqueConfig>),
 }
 
 /// The paper's controller: fuzzy self-tuning computed torque on the lumped estimate.
