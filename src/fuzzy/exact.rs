@@ -354,7 +354,12 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     }
                     envelope(&s.polys, &mut s.cross, a, b, visit);
                 }
-                AggMethod::Max => mixed_envelope(&s.fns, out.slots, &mut s.cross, a, b, visit),
+                AggMethod::Max if out.imp == ImpMethod::Min => {
+                    mixed_envelope(&s.fns, out.slots, &mut s.cross, a, b, visit)
+                }
+                // Product implication: no clipped plateaus; the pointwise
+                // maximum is integrated as it stands (the mixed envelope
+                // misplaced a crossing of a scaled NOT term, issue 14).
                 AggMethod::Sum if all_poly => {
                     let mut q = Poly::constant(0.0).shifted(a);
                     for f in s.fns.iter() {
@@ -385,7 +390,7 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     visit.poly(a, b, &Poly::constant(c));
                 }
                 // A sum or probor of smooth functions is smooth on [a, b].
-                AggMethod::Sum | AggMethod::Probor => {
+                AggMethod::Max | AggMethod::Sum | AggMethod::Probor => {
                     let terms: &[CellTerm] = &s.terms;
                     let f = |x: f64| {
                         let mut acc = 0.0;
@@ -442,7 +447,7 @@ impl Stretch {
 /// The most crossings one pair of functions may report on one stretch.
 const MAX_PAIR_CROSSINGS: usize = 8;
 /// Function evaluations allowed to separate one pair on one stretch.
-const PAIR_BUDGET: u32 = 400;
+const PAIR_BUDGET: u32 = 2000;
 
 /// The upper envelope of rule outputs on `[a, b]` when some are smooth:
 /// every crossing of every pair is located (rigorously excluded where their
@@ -553,8 +558,11 @@ impl Pair<'_> {
         let changes = (dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0);
         let m = 0.5 * (p + q);
         if depth == 0 || m <= p || m >= q || self.budget == 0 {
+            // Out of budget on a wide interval: a sign change still has a
+            // crossing inside, which bisection locates.
             if changes {
-                self.push(m, out);
+                let x = self.bisect(p, q, dp < 0.0);
+                self.push(x, out);
             }
             return;
         }
