@@ -251,10 +251,10 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
             .unwrap_or_else(|_| panic!("system {n} at {x:?}:\n{}", write_fis(&sys)));
         let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
         let err = (y - r).abs() / w;
-        if !(err <= 1e-9) {
+        if err.is_nan() || err > 1e-9 {
             failures += 1;
         }
-        if !(err <= worst.0) {
+        if err.is_nan() || err > worst.0 {
             worst = (
                 err,
                 format!(
