@@ -58,10 +58,12 @@ fn workspace_held_the_whole_grid_and_its_csv_in_memory() {
     );
     let csv = std::fs::read(&out).unwrap();
     assert_eq!(csv.iter().filter(|&&b| b == b'\n').count(), 1_000_001);
-    let names: Vec<_> = std::fs::read_dir(&dir)
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names, ["ws.csv"]);
+    names.sort();
+    // The CSV and its 3D view (decimated: it too fits in the 50 MB).
+    assert_eq!(names, ["ws.csv", "ws.html"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
