@@ -27,6 +27,7 @@ PATH="$(dirname "$python"):$PATH" "$python" -m pip install --quiet --disable-pip
 # The Python tests compare with the CLI's answers.
 cargo build --release --quiet --bin spw
 export SPW_BIN="$PWD/target/release/spw"
-if [ ${#pytest_dirs[@]} -gt 0 ]; then
-    "$python" -m pytest -q "${pytest_dirs[@]}"
-fi
+# One pytest run per folder: each has its own conftest.py.
+for dir in "${pytest_dirs[@]}"; do
+    "$python" -m pytest -q "$dir"
+done
