@@ -64,6 +64,10 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 fn apply(text: &str, m: &Mutation) -> Vec<u8> {
     let mut bytes = text.as_bytes().to_vec();
     let mut lines: Vec<&str> = text.lines().collect();
+    // An earlier truncation may have left nothing to mutate.
+    if bytes.is_empty() || lines.is_empty() {
+        return bytes;
+    }
     match *m {
         Mutation::Flip(at, b) => {
             let at = at % bytes.len();
