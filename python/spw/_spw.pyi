@@ -24,13 +24,13 @@ class UnreachableError(SpwError):
     """A point outside the reach of a leg of the wrist."""
 
 class SingularError(SpwError):
-    """A configuration at or too close to a singularity."""
+    """A configuration at or too close to a singularity, or degenerate (no defined kinematics)."""
 
 class FisError(SpwError):
     """A MATLAB .fis file spw cannot read (the message names the file and the line)."""
 
 class NumericalError(SpwError):
-    """A numerical failure of the model."""
+    """A numerical failure of the model, or a non-finite number where a finite one is needed."""
 
 class FileError(SpwError, OSError):
     """A file spw cannot read or write."""

@@ -1,7 +1,7 @@
 //! spw's errors as Python exceptions: `spw.SpwError` (a `ValueError`) and a
 //! subclass per kind a caller may want to catch. The message is spw's own.
 
-use pyo3::exceptions::{PyNotImplementedError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
@@ -22,7 +22,7 @@ pyo3::create_exception!(
     spw,
     SingularError,
     SpwError,
-    "A configuration at or too close to a singularity."
+    "A configuration at or too close to a singularity, or degenerate (no defined kinematics)."
 );
 pyo3::create_exception!(
     spw,
@@ -81,13 +81,16 @@ pub fn to_py(e: spw::Error) -> PyErr {
 }
 
 /// [`to_py`] with `prefix` before the message (for example `"row 7: "`).
+/// The class follows the kind of the error behind any added context
+/// ([`spw::Error::root`]); the message keeps the whole chain.
 pub fn with_context(e: spw::Error, prefix: &str) -> PyErr {
     let message = format!("{prefix}{e}");
-    match e {
+    match e.root() {
         spw::Error::Unreachable { .. } => UnreachableError::new_err(message),
-        spw::Error::Singular { .. } => SingularError::new_err(message),
-        spw::Error::Numerical(_) => NumericalError::new_err(message),
-        spw::Error::NotImplemented(_) => PyNotImplementedError::new_err(message),
+        spw::Error::Singular { .. } | spw::Error::Degenerate(_) => SingularError::new_err(message),
+        spw::Error::Numerical(_) | spw::Error::NonFinite(_) => NumericalError::new_err(message),
+        spw::Error::Fis { .. } => FisError::new_err(message),
+        spw::Error::Io { .. } => file_error(message),
         _ => SpwError::new_err(message),
     }
 }
@@ -95,12 +98,4 @@ pub fn with_context(e: spw::Error, prefix: &str) -> PyErr {
 /// An `SpwError` from any message.
 pub fn input(message: impl Into<String>) -> PyErr {
     SpwError::new_err(message.into())
-}
-
-/// An error of the study module (anyhow there), with its whole chain.
-pub fn from_anyhow(e: anyhow::Error) -> PyErr {
-    match e.downcast_ref::<spw::Error>() {
-        Some(inner) if e.chain().count() == 1 => to_py(inner.clone()),
-        _ => SpwError::new_err(format!("{e:#}")),
-    }
 }

@@ -12,7 +12,7 @@ use spw::sim::LogRow;
 use toml::{Table, Value};
 
 use crate::convert::{ArrayArg, from_json, from_toml, run_rows, to_array, to_toml};
-use crate::errors::{file_error, from_anyhow, input, to_py};
+use crate::errors::{file_error, input, to_py};
 
 /// The values of one log row in the order of `timeseries.csv`'s columns
 /// (`saturated` as 0.0 or 1.0; the gains NaN for a controller without PD
@@ -458,7 +458,7 @@ pub fn sweep<'py>(
             path.display()
         )));
     }
-    let study = spw::study::spec::Study::from_file(&path).map_err(from_anyhow)?;
+    let study = spw::study::spec::Study::from_file(&path).map_err(to_py)?;
     let total = study.run_count();
     let indices: Vec<usize> = match runs {
         None => (0..total).collect(),
@@ -480,7 +480,7 @@ pub fn sweep<'py>(
             v
         }
     };
-    let manifest = Manifest::of(&study).map_err(from_anyhow)?;
+    let manifest = Manifest::of(&study).map_err(to_py)?;
     let records = py
         .detach(|| {
             in_pool(threads, || {
@@ -489,7 +489,7 @@ pub fn sweep<'py>(
             })
             .and_then(|r| r)
         })
-        .map_err(from_anyhow)?;
+        .map_err(to_py)?;
     let names = header(&manifest);
     let rows = PyList::empty(py);
     for r in &records {
