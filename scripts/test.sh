@@ -11,10 +11,23 @@ cd "$(dirname "$0")/.."
 # The Rust tests: the library, the CLI end to end, the allocation tests.
 cargo test --release
 
+# What the FMU and MJCF tests run: the spw binary (built by cargo test
+# above, rebuilt here in case) and the FMUs' shared library.
+cargo build --release --quiet -p spw -p spw-fmu
+
 # The Python package, the FMUs and MJCF, and the HTML report in a browser:
 # pytest in target/venv (set up here), over these folders (each must exist).
 python=$(scripts/setup-test-env.sh | tail -n 1)
-pytest_dirs=()
-if [ ${#pytest_dirs[@]} -gt 0 ]; then
-    "$python" -m pytest -q "${pytest_dirs[@]}"
-fi
+pytest_dirs=(python/tests tests/cosim tests/browser)
+
+# The Python package, built and installed into target/venv (cargo makes it
+# quick when nothing changed). maturin is the venv's, hence no build isolation.
+PATH="$(dirname "$python"):$PATH" "$python" -m pip install --quiet --disable-pip-version-check \
+    --no-build-isolation ./python
+# The Python tests compare with the CLI's answers.
+cargo build --release --quiet --bin spw
+export SPW_BIN="$PWD/target/release/spw"
+# One pytest run per folder: each has its own conftest.py.
+for dir in "${pytest_dirs[@]}"; do
+    "$python" -m pytest -q "$dir"
+done

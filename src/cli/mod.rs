@@ -20,9 +20,11 @@ macro_rules! say {
 
 mod compare;
 mod eval;
+mod export;
 mod fuzzy;
 mod kinematics;
 mod model_error;
+mod report;
 mod simulate;
 mod study;
 
@@ -39,6 +41,9 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Replace an output folder (or a file in its place) that spw did not write.
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -67,8 +72,36 @@ enum Command {
     Sweep(study::SweepArgs),
     /// Choose controller settings that minimise a study's [tune] objective over its draws.
     Tune(study::TuneArgs),
+    /// Export the wrist and its controller: FMI 2.0 co-simulation FMUs, a MuJoCo MJCF model.
+    Export {
+        #[command(subcommand)]
+        cmd: export::ExportCommand,
+    },
+    /// Rebuild report.html (3D view, interactive plots) from the files of a run or comparison.
+    Report(report::ReportArgs),
     /// Machine-readable interface: JSON Lines requests on stdin, one JSON reply per line on stdout.
     Eval,
+}
+
+impl Command {
+    /// The command's name, as recorded in the manifest of its output folders.
+    fn name(&self) -> &'static str {
+        match self {
+            Command::Ik(_) => "ik",
+            Command::Fk(_) => "fk",
+            Command::Workspace(_) => "workspace",
+            Command::Trajectory(_) => "trajectory",
+            Command::Fuzzy { .. } => "fuzzy",
+            Command::Simulate(_) => "simulate",
+            Command::ModelError(_) => "model-error",
+            Command::Compare(_) => "compare",
+            Command::Sweep(_) => "sweep",
+            Command::Tune(_) => "tune",
+            Command::Eval => "eval",
+            Command::Export { .. } => "export",
+            Command::Report(_) => "report",
+        }
+    }
 }
 
 /// Writes a command's text to standard output. A reader that closed the pipe
@@ -87,6 +120,15 @@ pub fn emit(text: &str) -> anyhow::Result<()> {
 /// Parses the command line and runs it; errors print as one clear message.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    spw::report::output::set_writer(cli.command.name(), cli.force);
+    // An interrupted command leaves no staging folder behind (the old output
+    // stays, or the new one is complete); exit status 130 as after SIGINT.
+    if let Err(e) = ctrlc::set_handler(|| {
+        spw::report::output::remove_staging();
+        std::process::exit(130);
+    }) {
+        eprintln!("warning: cannot catch SIGINT/SIGTERM: {e}");
+    }
     let result = match cli.command {
         Command::Ik(a) => kinematics::ik(a),
         Command::Fk(a) => kinematics::fk(a),
@@ -98,6 +140,8 @@ pub fn main() -> ExitCode {
         Command::Compare(a) => compare::compare(a),
         Command::Sweep(a) => study::sweep(a),
         Command::Tune(a) => study::tune(a),
+        Command::Export { cmd } => export::run(cmd),
+        Command::Report(a) => report::report(a),
         Command::Eval => eval::run(),
     };
     match result {

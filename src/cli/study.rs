@@ -6,7 +6,8 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use spw::report::output::StagedDir;
+use spw::error::IoContext as _;
+use spw::report::output::{StagedDir, check_destination};
 use spw::report::plot::save_figure;
 use spw::study::summary::{Summary, case_label};
 use spw::study::tune::Evaluation;
@@ -138,6 +139,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         };
         Path::new("out").join(name)
     });
+    check_destination(&target)?;
     let bar = progress_bar();
     bar.set_prefix(study.name.clone());
     let started = |done: usize, todo: usize| {
@@ -152,11 +154,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let on_run = |p: &spw::study::PlannedRun,
                   out: &spw::scenario::RunOutput,
                   partial: &Path|
-     -> Result<()> {
+     -> spw::Result<()> {
         if keep_logs {
             let dir = partial.join(format!("run-{}", p.id.run));
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            super::simulate::write_run_files(&dir, &p.scenario, out, figures)?;
+            std::fs::create_dir_all(&dir).io("creating folder", &dir)?;
+            spw::report::run::write_run_files(&dir, &p.scenario, out, figures)?;
         }
         bar.inc(1);
         Ok(())
@@ -175,15 +177,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         },
     );
     bar.finish_and_clear();
-    let result = result.with_context(|| {
-        format!(
-            "study `{}` (finished runs are kept in {}; run the same command again to resume)",
-            study.name,
-            spw::study::run::partial_dir(&target)
-                .map(|p| p.display().to_string())
-                .unwrap_or_default()
-        )
-    })?;
+    let result = result.with_context(|| format!("study `{}`", study.name))?;
     let m = Manifest::of(&study)?;
     say!(
         "study {}: {} of {} runs ({} now, {} resumed) in {:.1} s",
@@ -233,6 +227,7 @@ pub fn tune(a: TuneArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(format!("{}-tune", study.name)));
+    check_destination(&target)?;
     let best = std::sync::Mutex::new(f64::INFINITY);
     let on_eval = |e: &Evaluation| {
         let mut b = best.lock().expect("no panic holds the lock");

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 
 use super::engine::{CompiledSystem, Resolution};
 use super::system::{FisKind, FuzzySystem, Variable};
@@ -154,6 +154,7 @@ pub fn save_figures(
                 x,
                 y,
                 values,
+                ..Heatmap::default()
             };
             save_heatmap(&h, &dir, &stem)?;
         } else {
@@ -188,7 +189,7 @@ pub fn save_figures(
 }
 
 /// A variable name as a file-name fragment.
-fn sanitize(name: &str) -> String {
+pub(crate) fn sanitize(name: &str) -> String {
     name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' {

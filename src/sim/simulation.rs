@@ -466,9 +466,9 @@ pub fn control_periods(duration: f64, control_rate: f64) -> Result<usize> {
 }
 
 fn classify(e: &Error) -> Failure {
-    match e {
+    match e.root() {
         Error::Singular { .. } => Failure::Singular,
-        Error::Unreachable { .. } | Error::Input(_) => Failure::LeftWorkspace,
+        Error::Unreachable { .. } | Error::Degenerate(_) => Failure::LeftWorkspace,
         _ => Failure::Diverged,
     }
 }

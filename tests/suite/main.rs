@@ -5,13 +5,19 @@
 //! after the defect. The allocation tests are a binary of their own
 //! (`tests/alloc`), since they replace the global allocator.
 
+mod adaptive;
 mod cli;
 mod control;
 mod dynamics;
+mod eval;
+mod export;
 mod fast_path;
+mod fuzz;
 mod fuzzy;
 mod kinematics;
+mod readme;
 mod regression;
+mod regressor;
 mod report;
 mod scenario;
 mod sim;

@@ -118,7 +118,8 @@ fn output_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
                 fs::read(e.path()).unwrap(),
             )
         })
-        .filter(|(n, _)| n != "timing.csv")
+        // The manifest names the command that wrote the folder (sweep, or sweep merge).
+        .filter(|(n, _)| n != "timing.csv" && n != ".spw-output.json")
         .collect();
     files.sort();
     files
@@ -354,7 +355,7 @@ fn an_interrupted_study_resumes_into_the_uninterrupted_output() {
     let finished = AtomicUsize::new(0);
     let stop_after_three = |_: &spw::study::PlannedRun, _: &spw::scenario::RunOutput, _: &Path| {
         if finished.fetch_add(1, Ordering::SeqCst) + 1 >= 3 {
-            anyhow::bail!("interrupted");
+            return Err(spw::Error::InvalidInput("interrupted".into()));
         }
         Ok(())
     };

@@ -426,12 +426,19 @@ fn workspace_writes_the_grid_and_a_summary() {
         text.ends_with(&format!("wrote {}\n", csv_path.display())),
         "{text}"
     );
-    // nothing but the CSV is left in the folder (written atomically)
-    let names: Vec<_> = std::fs::read_dir(&dir)
+    // nothing but the CSV and its 3D view is left in the folder (written atomically)
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names, vec![std::ffi::OsString::from("ws.csv")]);
+    names.sort();
+    assert_eq!(
+        names,
+        vec![
+            std::ffi::OsString::from("ws.csv"),
+            std::ffi::OsString::from("ws.html")
+        ]
+    );
 }
 
 #[test]
@@ -452,7 +459,14 @@ fn workspace_refuses_bad_options_and_writes_nothing() {
         e.contains("--cond-limit must be a finite number above 1"),
         "{e}"
     );
-    for points in ["1", "1001", "-3", "many"] {
+    // too fine a grid is refused before anything is written (see also
+    // regression::workspace)
+    let e = fails(&["workspace", "--points=465", "--out", out]);
+    assert!(
+        e.contains("--points 465 asks for 465^3 = 1.005e8 grid points"),
+        "{e}"
+    );
+    for points in ["1", "-3", "many"] {
         let o = spw(&["workspace", &format!("--points={points}"), "--out", out]);
         assert_eq!(o.status.code(), Some(2), "{points}");
     }
@@ -616,7 +630,7 @@ fn eval_answers_every_line_in_order() {
         (r#"{"op":"jacobian","q":[1e-7,1e-7,1e-7]}"#.into(), Error(&["line 16:", "singular configuration", "det A"])),
         (r#"{"op":"fk","q":[0,0,0]}"#.into(), Error(&["line 17:", "degenerate"])),
         (r#"{"op":"fk","q":[0,"a",0]}"#.into(), Error(&["line 18:", "\"q\"[1] must be a finite number"])),
-        ("".into(), Error(&["line 19:", "not valid JSON"])),
+        ("{}".into(), Error(&["line 19:", "missing \"op\""])),
         ("[1,2,3]".into(), Error(&["line 20:", "must be a JSON object"])),
         (r#"{"q":[0,0,0]}"#.into(), Error(&["line 21:", "missing \"op\""])),
         (r#"{"op":"energy","q":[0,0,0],"qd":[0,0,0]}"#.into(), Error(&["line 22:", "degenerate"])),

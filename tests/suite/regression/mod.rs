@@ -2,5 +2,11 @@
 //! wrong, not the fix), so that it cannot come back unseen. One file per
 //! area of `src/`; a new regression test goes into the file of its area.
 
+mod eval;
+mod fuzzy;
+mod kinematics;
+mod output;
 mod scenario;
 mod sim;
+mod trajectory;
+mod workspace;
