@@ -18,6 +18,7 @@ macro_rules! say {
     }};
 }
 
+mod bench;
 mod compare;
 mod eval;
 mod export;
@@ -79,6 +80,11 @@ enum Command {
     },
     /// Rebuild report.html (3D view, interactive plots) from the files of a run or comparison.
     Report(report::ReportArgs),
+    /// Benchmarks: `spw bench integrators`, the integrators' work-precision study.
+    Bench {
+        #[command(subcommand)]
+        cmd: bench::BenchCommand,
+    },
     /// Machine-readable interface: JSON Lines requests on stdin, one JSON reply per line on stdout.
     Eval,
 }
@@ -100,6 +106,7 @@ impl Command {
             Command::Eval => "eval",
             Command::Export { .. } => "export",
             Command::Report(_) => "report",
+            Command::Bench { .. } => "bench",
         }
     }
 }
@@ -142,6 +149,7 @@ pub fn main() -> ExitCode {
         Command::Tune(a) => study::tune(a),
         Command::Export { cmd } => export::run(cmd),
         Command::Report(a) => report::report(a),
+        Command::Bench { cmd } => bench::run(cmd),
         Command::Eval => eval::run(),
     };
     match result {

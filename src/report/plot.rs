@@ -63,6 +63,8 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// A logarithmic y axis (errors spanning decades); values <= 0 break the line.
     pub log_y: bool,
+    /// A logarithmic x axis (costs spanning decades); values <= 0 break the line.
+    pub log_x: bool,
     /// Draw only `x` in this range (a zoom on a transient); `None`: all of it.
     pub x_range: Option<(f64, f64)>,
     /// Vertical lines with a caption (where a run stopped).
@@ -1208,14 +1210,16 @@ fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
                 .zip(&s.y)
                 .filter(|(x, _)| keep(**x))
                 .map(|(&x, &y)| {
-                    let y = if !panel.log_y {
-                        y
-                    } else if y > 0.0 {
-                        y.log10()
-                    } else {
-                        f64::NAN
+                    let log = |on: bool, v: f64| {
+                        if !on {
+                            v
+                        } else if v > 0.0 {
+                            v.log10()
+                        } else {
+                            f64::NAN
+                        }
                     };
-                    (x, y)
+                    (log(panel.log_x, x), log(panel.log_y, y))
                 })
                 .unzip();
         Series { x, y, ..s.clone() }
@@ -1227,8 +1231,13 @@ fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
         .collect();
     let points = || runs.iter().flatten().flatten();
     let x_range = match panel.x_range {
-        Some((a, b)) if a.is_finite() && b.is_finite() && b > a => (a, b),
-        _ => padded(finite_range(points().map(|p| p.0)), 0.0)?,
+        Some((a, b)) if panel.log_x && a > 0.0 && b.is_finite() && b > a => (a.log10(), b.log10()),
+        Some((a, b)) if !panel.log_x && a.is_finite() && b.is_finite() && b > a => (a, b),
+        // A log axis (scattered costs) keeps its end points off the frame.
+        _ => padded(
+            finite_range(points().map(|p| p.0)),
+            if panel.log_x { 0.05 } else { 0.0 },
+        )?,
     };
     let (y_lo, y_hi) = padded(finite_range(points().map(|p| p.1)), 0.05)?;
     let y_ticks_for = |h: u32| (h / 45).clamp(3, 12);
@@ -1258,7 +1267,11 @@ fn layout_panel(panel: &Panel, (bw, bh): (u32, u32)) -> Result<PanelLayout> {
 
     // The frame depends on the tick labels, which depend on the y range,
     // which the legend headroom may change: settle it with a first guess.
-    let x = Axis::new(x_range.0, x_range.1, bw / 110);
+    let x = if panel.log_x {
+        Axis::log(x_range.0, x_range.1)
+    } else {
+        Axis::new(x_range.0, x_range.1, bw / 110)
+    };
     let y_axis = |lo: f64, hi: f64, n: u32| {
         if panel.log_y {
             Axis::log(lo, hi)

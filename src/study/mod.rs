@@ -5,6 +5,7 @@
 //! the tuning of controller settings against an objective over the draws.
 //! `docs/studies.md` describes the study file and the outputs.
 
+pub mod bench;
 pub mod draw;
 pub mod figures;
 pub mod manifest;
