@@ -83,14 +83,14 @@ def main():
 
         return lambda: f(), calls
 
-    f, calls = advancing(spw.Plant(sc))
+    fine = spw.Scenario.default()
+    fine.set("sim.integrator", {"kind": "rk4", "step": 1e-4})
+    f, calls = advancing(spw.Plant(fine))
     med, best = per_call(f, 20)
-    rows.append(("Plant.advance, 1 ms, paper integrator (RK4, 0.1 ms: 10 steps)", med / calls, best / calls, None))
-    coarse = spw.Scenario.default()
-    coarse.set("sim.integrator", {"kind": "rk4", "step": 1e-3})
-    f, calls = advancing(spw.Plant(coarse))
+    rows.append(("Plant.advance, 1 ms, RK4 at 0.1 ms (10 steps)", med / calls, best / calls, None))
+    f, calls = advancing(spw.Plant(sc))
     med, best = per_call(f, 50)
-    rows.append(("Plant.advance, 1 ms, RK4 at 1 ms (1 step)", med / calls, best / calls, 5e-6))
+    rows.append(("Plant.advance, 1 ms, paper integrator (RK4 at 1 ms: 1 step)", med / calls, best / calls, 5e-6))
 
     py_med, py_best = per_call(lambda: sc.run(), 1, repeat=7)
     rows.append(("Scenario.run(), the default experiment", py_med, py_best, None))

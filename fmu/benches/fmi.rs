@@ -1,4 +1,4 @@
-//! One plant `fmi2DoStep` of 1 ms (the paper's control period: 10 RK4 steps
+//! One plant `fmi2DoStep` of 1 ms (the paper's control period: one RK4 step
 //! of the full model) through the exported C functions, as an importer
 //! calls them. Target: at most 10 us.
 

@@ -53,10 +53,10 @@ def test_plant_state_and_errors():
     assert plant.t == 0.0 and np.array_equal(plant.q, q0)
     assert np.array_equal(plant.torque_limit, [2.0, 2.0, 2.0])
     q, qd = plant.advance(np.zeros(3), 1e-3)
-    assert plant.t == 1e-3 and plant.integrator_steps == 10
+    assert plant.t == 1e-3 and plant.integrator_steps == 1
     assert np.array_equal(q, plant.q) and np.array_equal(qd, plant.qd)
     # Gravity pulls the unpowered wrist: it moves, and energy is conserved
-    # without friction (RK4 at 0.1 ms: far below 1e-9 J over 1 ms).
+    # without friction (one RK4 step of 1 ms: far below 1e-9 J).
     full = spw.FullModel()
     e0 = sum(full.energy(q0, np.zeros(3)))
     e1 = sum(full.energy(q, qd))

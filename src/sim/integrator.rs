@@ -27,9 +27,12 @@ pub enum IntegratorConfig {
     },
 }
 
+/// RK4 at 1 ms, one step per control period at the default 1 kHz: the
+/// paper's experiment's setting, chosen by the work-precision study
+/// (`spw bench integrators`, docs/simulation.md).
 impl Default for IntegratorConfig {
     fn default() -> Self {
-        IntegratorConfig::Rk4 { step: 1e-4 }
+        IntegratorConfig::Rk4 { step: 1e-3 }
     }
 }
 

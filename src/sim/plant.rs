@@ -44,6 +44,11 @@ impl Friction {
         })
     }
 
+    /// No friction at all: [`torque`](Self::torque) is zero at every rate.
+    pub fn is_zero(&self) -> bool {
+        self.viscous.iter().chain(&self.coulomb).all(|v| *v == 0.0)
+    }
+
     pub fn validate(&self) -> Result<()> {
         for i in 0..3 {
             let (b, c) = (self.viscous[i], self.coulomb[i]);
@@ -190,7 +195,15 @@ impl<D: Dynamics> Plant<D> {
     #[inline]
     pub fn derivative(&self, t: f64, x: &State, tau: &Vector3<f64>) -> Result<State> {
         let (q, qd) = split_state(x);
-        let net = tau + self.disturbance.torque(t) - self.friction.torque(&qd);
+        // Terms that are identically zero (the paper's experiment has
+        // neither) are skipped: three `sin` and three `tanh` per stage.
+        let mut net = *tau;
+        if !self.disturbance.is_zero() {
+            net += self.disturbance.torque(t);
+        }
+        if !self.friction.is_zero() {
+            net -= self.friction.torque(&qd);
+        }
         // For the full model, its one-stage fast path (FullModel::acceleration).
         let qdd = self.model.forward_dynamics(&q, &qd, &net)?;
         Ok(state_from(&qd, &qdd))
@@ -310,4 +323,54 @@ pub(crate) fn check_steps_per_period(config: &IntegratorConfig, dt: f64, what: &
             fmt_number(dt / MAX_STEPS_PER_ADVANCE)
         ),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Mechanism;
+    use crate::kinematics::{KNEE_OUT, inverse_kinematics};
+
+    /// The derivative that skips zero friction and disturbance is bit for bit
+    /// the one that evaluates them, with and without them.
+    #[test]
+    fn skipping_zero_friction_and_disturbance_changes_no_bit() {
+        let mech = Mechanism::default();
+        let q = inverse_kinematics(&mech, &Vector3::new(0.01, -0.02, 0.09), KNEE_OUT).unwrap();
+        let qd = Vector3::new(0.3, -0.2, 0.1);
+        let x = state_from(&q, &qd);
+        let tau = Vector3::new(0.06, -0.05, 0.04);
+        let t = 0.37;
+        let friction = Friction {
+            viscous: [0.01, 0.0, 0.02],
+            coulomb: [0.0, 0.003, 0.001],
+            ..Friction::default()
+        };
+        let disturbance = Disturbance {
+            constant: [0.001, 0.0, 0.0],
+            amplitude: [0.0, 0.002, 0.0],
+            frequency: 2.0,
+            ..Disturbance::default()
+        };
+        for (f, d) in [
+            (Friction::default(), Disturbance::default()),
+            (friction, Disturbance::default()),
+            (Friction::default(), disturbance),
+            (friction, disturbance),
+        ] {
+            let plant = Plant::new(FullModel::new(mech.clone()), f, d).unwrap();
+            let net = tau + d.torque(t) - f.torque(&qd);
+            let qdd = plant.model.forward_dynamics(&q, &qd, &net).unwrap();
+            let want = state_from(&qd, &qdd);
+            let got = plant.derivative(t, &x, &tau).unwrap();
+            assert!(
+                got.iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{got} vs {want}"
+            );
+        }
+        assert!(Friction::default().is_zero() && !friction.is_zero());
+        assert!(Disturbance::default().is_zero() && !disturbance.is_zero());
+    }
 }

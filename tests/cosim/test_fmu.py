@@ -35,7 +35,7 @@ def test_model_descriptions_list_the_issue_variables(fmus):
 
 def test_plant_under_a_torque_table_matches_spws_integration_to_1e_12(fmus, spw_eval):
     """FMPy's simulate_fmu against RK4 in Python over spw's own forward
-    dynamics (`spw eval`): the same held torques, 10 RK4 steps per 1 ms."""
+    dynamics (`spw eval`): the same held torques, one RK4 step per 1 ms (the exported default)."""
     plant = Slave(fmus["plant"], "p")
     start = {v.name: float(v.start) for v in plant.md.modelVariables if v.name in ("q0_1", "q0_2", "q0_3", "qd0_1", "qd0_2", "qd0_3")}
     plant.fmu.freeInstance()
@@ -63,7 +63,8 @@ def test_plant_under_a_torque_table_matches_spws_integration_to_1e_12(fmus, spw_
         got = np.array([row[name] for name in joints("q") + joints("qd")])
         worst = max(worst, np.abs(got - x).max())
         if k < n:
-            x = master.rk4_advance(lambda t, s: f(t, s, table[k]), times[k], times[k] + h, x, 1e-4)
+            # The exported scenario's integrator: RK4 at 1 ms, one step per period.
+            x = master.rk4_advance(lambda t, s: f(t, s, table[k]), times[k], times[k] + h, x, 1e-3)
     assert worst <= 1e-12, worst
 
 

@@ -132,6 +132,36 @@ fn rk4_at_two_steps_agrees_on_the_default_experiment() {
     assert!(d < 1e-9, "RK4 1e-4 s vs 0.5e-4 s: {d:e} rad");
 }
 
+/// The default integrator (RK4, one 1 ms step per control period) against
+/// the work-precision study's reference (Dormand-Prince 5(4) at 1e-14 with
+/// steps of at most 0.1 ms) over the whole paper experiment: issue 16 asks
+/// for 1e-9 rad at the end; it is 1.6e-12 at the end and 8.3e-12 at worst.
+#[test]
+fn the_default_integrator_is_within_1e_10_rad_of_a_far_tighter_reference() {
+    let default = Scenario::default();
+    assert_eq!(
+        default.sim.integrator,
+        spw::sim::IntegratorConfig::Rk4 { step: 1e-3 }
+    );
+    let mut tight = default.clone();
+    tight.sim.integrator = spw::study::bench::reference(1e-3);
+    let (a, b) = (
+        default.run(&mut |_| {}).unwrap(),
+        tight.run(&mut |_| {}).unwrap(),
+    );
+    assert_eq!(a.result.outcome, spw::sim::Outcome::Completed);
+    assert_eq!(a.result.integrator_steps, 5000);
+    let last = (a.result.rows.last().unwrap().q - b.result.rows.last().unwrap().q).amax();
+    let worst = max_joint_difference(&a, &b);
+    assert!(
+        last < 1e-10 && worst < 1e-10,
+        "final {last:e} rad, worst {worst:e} rad"
+    );
+    // Not the same computation: the reference takes ten times the steps.
+    assert!(worst > 1e-13, "suspiciously equal: {worst:e}");
+    assert!(b.result.integrator_steps >= 50_000);
+}
+
 #[test]
 fn the_adaptive_integrator_meets_its_tolerance_on_the_default_experiment() {
     let reference = parse("[sim]\nduration = 1.0\n[sim.integrator]\nkind = \"rk4\"\nstep = 2e-5\n")

@@ -854,3 +854,67 @@ fn the_shipped_studies_are_valid() {
     }
     assert!(n >= 2, "the studies folder has {n} studies");
 }
+
+/// `spw bench integrators` on a short run: RK4 is fourth order against the
+/// reference (halving the step divides the error by about 16), the errors
+/// sit above the reference's own uncertainty, the work counters are those
+/// of the settings, and the figure and the table are written.
+#[test]
+fn the_work_precision_study_orders_rk4_and_writes_its_figure() {
+    use spw::sim::IntegratorConfig;
+    use spw::study::bench::{Method, default_methods, work_precision};
+    let scenario = Scenario::from_toml_str("[sim]\nduration = 0.5\n", Path::new(".")).unwrap();
+    let methods: Vec<Method> = default_methods(1e-3)
+        .into_iter()
+        .filter(|m| {
+            matches!(m.config, IntegratorConfig::Rk4 { step } if step >= 4.9e-4)
+                || matches!(m.config, IntegratorConfig::DormandPrince { rtol, .. } if rtol == 1e-8)
+        })
+        .collect();
+    assert_eq!(methods.len(), 3);
+    let mut seen = Vec::new();
+    let study = work_precision(&scenario, &methods, 1, &mut |l| seen.push(l.to_string())).unwrap();
+    assert_eq!(
+        seen.len(),
+        5,
+        "reference, its check, three settings: {seen:?}"
+    );
+    assert_eq!(study.rows, 501);
+    let (one, two) = (&study.points[0], &study.points[1]);
+    assert_eq!((one.steps, one.evaluations), (500, 2000));
+    assert_eq!((two.steps, two.evaluations), (1000, 4000));
+    let ratio = one.max_error / two.max_error;
+    assert!(
+        (8.0..32.0).contains(&ratio),
+        "RK4 error ratio {ratio} for half the step"
+    );
+    assert!(
+        study.reference_uncertainty < 1e-13,
+        "{:e}",
+        study.reference_uncertainty
+    );
+    assert!(two.max_error > 10.0 * study.reference_uncertainty);
+    assert!(
+        study
+            .points
+            .iter()
+            .all(|p| p.wall_time > 0.0 && p.final_error <= p.max_error)
+    );
+    let dir = temp_dir("work-precision");
+    study.write(&dir).unwrap();
+    for f in [
+        "work_precision.png",
+        "work_precision.svg",
+        "work_precision.md",
+    ] {
+        assert!(fs::metadata(dir.join(f)).unwrap().len() > 100, "{f}");
+    }
+    let table = fs::read_to_string(dir.join("work_precision.md")).unwrap();
+    assert!(
+        table.contains("| RK4, step 0.001 s (1 per period) |"),
+        "{table}"
+    );
+    fs::remove_dir_all(&dir).unwrap();
+    let e = work_precision(&scenario, &methods, 101, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("repeats"), "{e}");
+}

@@ -110,8 +110,12 @@ fn sim_duration_longer_than_the_trajectory_skipped_the_pre_run_check() {
 
 #[test]
 fn diverging_loop_reported_overflowing_velocity_products_past_max_joint_rate() {
+    // RK4 at 0.1 ms, the default when this was pinned: past a few hundred
+    // rad/s a 1 ms step no longer resolves the runaway, and where it passes
+    // the bound moves with the step.
     let out = scenario(
-        "[controller]\nkind = \"computed_torque\"\nkp = [1e6, 1e6, 1e6]\n[sim]\nduration = 1.0\n",
+        "[controller]\nkind = \"computed_torque\"\nkp = [1e6, 1e6, 1e6]\n[sim]\nduration = 1.0\n\
+         [sim.integrator]\nstep = 1e-4\n",
     )
     .unwrap()
     .run(&mut |_| {})
