@@ -116,7 +116,31 @@ pub fn push_decimal(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
         let _ = write!(out, "{x}");
         return;
     }
-    let s = buf.format_finite(x).as_bytes();
+    if x == 0.0 {
+        out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+        return;
+    }
+    let s = buf.format_finite(x);
+    // ryu writes 1e-5 <= |x| < 1e16 in plain notation, which for a number
+    // with a fraction is `{}`'s layout already; below, `d.ddde-k` is
+    // `0.` and k - 1 zeros before the digits.
+    let Some(e) = s.find('e') else {
+        out.push_str(s);
+        return;
+    };
+    let exponent = parse_exponent(&s.as_bytes()[e + 1..]);
+    let (sign, mantissa) = s[..e].split_at(usize::from(x < 0.0));
+    if exponent < 0 && mantissa.is_ascii() {
+        out.push_str(sign);
+        out.push_str("0.");
+        for _ in 1..-exponent {
+            out.push('0');
+        }
+        out.push_str(&mantissa[..1]);
+        out.push_str(mantissa.get(2..).unwrap_or(""));
+        return;
+    }
+    let s = s.as_bytes();
     let (neg, s) = match s.split_first() {
         Some((b'-', rest)) => (true, rest),
         _ => (false, s),

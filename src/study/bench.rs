@@ -82,7 +82,7 @@ impl Method {
 /// The settings the study compares for a control period of `period` s:
 /// RK4 at 4, 2 and 1 steps per period and at 5, 10 and 20 (10 is spw's
 /// former default, 0.1 ms at 1 kHz), and Dormand-Prince 5(4) at tolerances
-/// 1e-6 to 1e-12 with steps of up to one period (the adaptive integrator
+/// 1e-6 to 1e-14 with steps of up to one period (the adaptive integrator
 /// then takes one step per period where the error allows it).
 pub fn default_methods(period: f64) -> Vec<Method> {
     let rk4 = [1.0, 2.0, 4.0, 5.0, 10.0, 20.0]
@@ -91,7 +91,7 @@ pub fn default_methods(period: f64) -> Vec<Method> {
             family: "RK4",
             config: IntegratorConfig::Rk4 { step: period / n },
         });
-    let dp = [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12]
+    let dp = [1e-6, 1e-8, 1e-10, 1e-12, 1e-13, 1e-14]
         .into_iter()
         .map(|tol| Method {
             family: "Dormand-Prince 5(4)",
@@ -241,8 +241,11 @@ pub fn work_precision(
 }
 
 impl WorkPrecision {
-    /// The work-precision figure: error against wall time, log-log, one
-    /// curve per family; the final error above, the largest over the run below.
+    /// The work-precision figure: joint error against wall time, log-log,
+    /// one curve per family (the final error, then the largest over the
+    /// run), and the largest error against the load-independent work, the
+    /// right-hand-side evaluations. A dashed line marks the reference's own
+    /// uncertainty: differences near it are rounding, not integration error.
     pub fn figure(&self) -> Figure {
         let families: Vec<&str> = self.points.iter().fold(Vec::new(), |mut v, p| {
             if !v.contains(&p.method.family) {
@@ -250,8 +253,8 @@ impl WorkPrecision {
             }
             v
         });
-        let panel = |title: &str, error: fn(&Point) -> f64| {
-            let mut panel = Panel::new(title, "wall time of the run (ms)", "joint error (rad)");
+        let panel = |title: &str, x_label: &str, x: fn(&Point) -> f64, y: fn(&Point) -> f64| {
+            let mut panel = Panel::new(title, x_label, "joint error (rad)");
             panel.log_x = true;
             panel.log_y = true;
             for family in &families {
@@ -260,25 +263,53 @@ impl WorkPrecision {
                     .iter()
                     .filter(|p| p.method.family == *family)
                     .collect();
-                pts.sort_by(|a, b| a.wall_time.total_cmp(&b.wall_time));
+                pts.sort_by(|a, b| x(a).total_cmp(&x(b)));
                 panel = panel.with(Series::new(
                     *family,
-                    pts.iter().map(|p| p.wall_time * 1e3).collect(),
-                    pts.iter().map(|p| error(p)).collect(),
+                    pts.iter().map(|p| x(p)).collect(),
+                    pts.iter().map(|p| y(p)).collect(),
                 ));
             }
-            panel
+            let xs = self.points.iter().map(x);
+            let (lo, hi) = (
+                xs.clone().fold(f64::INFINITY, f64::min),
+                xs.fold(0.0, f64::max),
+            );
+            panel.with(Series::dashed(
+                "the reference's uncertainty",
+                vec![lo, hi],
+                vec![self.reference_uncertainty; 2],
+            ))
         };
-        Figure::new(
+        let time = "wall time of the closed-loop run (ms)";
+        let mut figure = Figure::new(
             format!(
-                "Work-precision of the plant's integrators, scenario {} (against {REFERENCE_LABEL})",
+                "Work-precision of the plant's integrators, scenario {}",
                 self.scenario
             ),
             vec![
-                panel("Joint error at the end of the run", |p| p.final_error),
-                panel("Largest joint error over the run", |p| p.max_error),
+                panel(
+                    "Joint error at the end of the run, against the reference",
+                    time,
+                    |p| p.wall_time * 1e3,
+                    |p| p.final_error,
+                ),
+                panel(
+                    "Largest joint error over the run",
+                    time,
+                    |p| p.wall_time * 1e3,
+                    |p| p.max_error,
+                ),
+                panel(
+                    "Largest joint error against the work",
+                    "right-hand-side evaluations (full-model forward dynamics)",
+                    |p| p.evaluations as f64,
+                    |p| p.max_error,
+                ),
             ],
-        )
+        );
+        figure.panel_height = 300;
+        figure
     }
 
     /// What the table is measured against, in one line.
