@@ -65,6 +65,8 @@ pub struct Panel {
     pub log_y: bool,
     /// A logarithmic x axis (costs spanning decades); values <= 0 break the line.
     pub log_x: bool,
+    /// A dot at every sample of the solid curves (scattered measurements).
+    pub markers: bool,
     /// Draw only `x` in this range (a zoom on a transient); `None`: all of it.
     pub x_range: Option<(f64, f64)>,
     /// Vertical lines with a caption (where a run stopped).
@@ -1359,6 +1361,11 @@ fn draw_panel<DB: DrawingBackend>(
         let (width, dash) = line_style(k, solid, s.dashed);
         let line = colour.stroke_width(width);
         for run in &runs[i] {
+            if panel.markers && !s.dashed {
+                chart
+                    .draw_series(run.iter().map(|p| Circle::new(*p, 4, colour.filled())))
+                    .map_err(drawing_error)?;
+            }
             let run = distinct_pixels(run, |p| chart.backend_coord(p));
             if run.len() == 1 {
                 chart

@@ -128,9 +128,9 @@ pub struct WorkPrecision {
     pub control_period: f64,
     pub rows: usize,
     /// Largest joint-angle difference between [`reference`] and
-    /// [`reference_check`] over every row, rad: the reference's own error
-    /// is about this or less.
-    pub reference_uncertainty: f64,
+    /// [`reference_check`] at the last row and over every row, rad: the
+    /// reference's own error is about this or less.
+    pub reference_uncertainty: (f64, f64),
     /// Wall-time runs per setting (the median is kept).
     pub repeats: usize,
     pub points: Vec<Point>,
@@ -205,7 +205,7 @@ pub fn work_precision(
     let reference = run_once(&mut setup, reference(period)).context("the reference run")?;
     progress("the reference's check, RK4 at 40 steps per period");
     let check = run_once(&mut setup, reference_check(period)).context("the reference check")?;
-    let (_, reference_uncertainty) = errors(&check.q, &reference.q);
+    let reference_uncertainty = errors(&check.q, &reference.q);
     let mut points = Vec::with_capacity(methods.len());
     for method in methods {
         let label = method.label(period);
@@ -253,34 +253,36 @@ impl WorkPrecision {
             }
             v
         });
-        let panel = |title: &str, x_label: &str, x: fn(&Point) -> f64, y: fn(&Point) -> f64| {
-            let mut panel = Panel::new(title, x_label, "joint error (rad)");
-            panel.log_x = true;
-            panel.log_y = true;
-            for family in &families {
-                let mut pts: Vec<&Point> = self
-                    .points
-                    .iter()
-                    .filter(|p| p.method.family == *family)
-                    .collect();
-                pts.sort_by(|a, b| x(a).total_cmp(&x(b)));
-                panel = panel.with(Series::new(
-                    *family,
-                    pts.iter().map(|p| x(p)).collect(),
-                    pts.iter().map(|p| y(p)).collect(),
-                ));
-            }
-            let xs = self.points.iter().map(x);
-            let (lo, hi) = (
-                xs.clone().fold(f64::INFINITY, f64::min),
-                xs.fold(0.0, f64::max),
-            );
-            panel.with(Series::dashed(
-                "the reference's uncertainty",
-                vec![lo, hi],
-                vec![self.reference_uncertainty; 2],
-            ))
-        };
+        let panel =
+            |title: &str, x_label: &str, x: fn(&Point) -> f64, y: fn(&Point) -> f64, floor: f64| {
+                let mut panel = Panel::new(title, x_label, "joint error (rad)");
+                panel.log_x = true;
+                panel.log_y = true;
+                panel.markers = true;
+                for family in &families {
+                    let mut pts: Vec<&Point> = self
+                        .points
+                        .iter()
+                        .filter(|p| p.method.family == *family)
+                        .collect();
+                    pts.sort_by(|a, b| x(a).total_cmp(&x(b)));
+                    panel = panel.with(Series::new(
+                        *family,
+                        pts.iter().map(|p| x(p)).collect(),
+                        pts.iter().map(|p| y(p)).collect(),
+                    ));
+                }
+                let xs = self.points.iter().map(x);
+                let (lo, hi) = (
+                    xs.clone().fold(f64::INFINITY, f64::min),
+                    xs.fold(0.0, f64::max),
+                );
+                panel.with(Series::dashed(
+                    "the reference's uncertainty",
+                    vec![lo, hi],
+                    vec![floor; 2],
+                ))
+            };
         let time = "wall time of the closed-loop run (ms)";
         let mut figure = Figure::new(
             format!(
@@ -293,18 +295,21 @@ impl WorkPrecision {
                     time,
                     |p| p.wall_time * 1e3,
                     |p| p.final_error,
+                    self.reference_uncertainty.0,
                 ),
                 panel(
                     "Largest joint error over the run",
                     time,
                     |p| p.wall_time * 1e3,
                     |p| p.max_error,
+                    self.reference_uncertainty.1,
                 ),
                 panel(
                     "Largest joint error against the work",
                     "right-hand-side evaluations (full-model forward dynamics)",
                     |p| p.evaluations as f64,
                     |p| p.max_error,
+                    self.reference_uncertainty.1,
                 ),
             ],
         );
@@ -315,8 +320,9 @@ impl WorkPrecision {
     /// What the table is measured against, in one line.
     pub fn headline(&self) -> String {
         format!(
-            "scenario {}: {} rows; reference {REFERENCE_LABEL} (within {:.1e} rad of RK4 at 40 steps per period)",
-            self.scenario, self.rows, self.reference_uncertainty
+            "scenario {}: {} rows; reference {REFERENCE_LABEL} (within {:.1e} rad at the end and \
+             {:.1e} rad over the run of RK4 at 40 steps per period)",
+            self.scenario, self.rows, self.reference_uncertainty.0, self.reference_uncertainty.1
         )
     }
 
