@@ -888,12 +888,9 @@ fn the_work_precision_study_orders_rk4_and_writes_its_figure() {
         (8.0..32.0).contains(&ratio),
         "RK4 error ratio {ratio} for half the step"
     );
-    assert!(
-        study.reference_uncertainty < 1e-13,
-        "{:e}",
-        study.reference_uncertainty
-    );
-    assert!(two.max_error > 10.0 * study.reference_uncertainty);
+    let (end, worst) = study.reference_uncertainty;
+    assert!(end <= worst && worst < 1e-13, "{end:e}, {worst:e}");
+    assert!(two.max_error > 10.0 * worst);
     assert!(
         study
             .points
