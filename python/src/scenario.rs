@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rayon::prelude::*;
+use spw::report::metrics::METRICS;
 use spw::report::run::{summary_json, timeseries_header};
 use spw::scenario::{RunOutput, Scenario, get_path};
 use spw::sim::LogRow;
-use toml::{Table, Value};
+use toml::Value;
 
 use crate::convert::{ArrayArg, from_json, from_toml, run_rows, to_array, to_toml};
 use crate::errors::{file_error, input, to_py};
@@ -275,86 +275,6 @@ impl PyScenario {
     }
 }
 
-/// The columns of `compare.csv` after `controller`, `label`, `status`.
-const COMPARE_METRICS: [&str; 11] = [
-    "rms_task_error",
-    "max_task_error",
-    "rms_joint_error",
-    "max_joint_error",
-    "settling_time",
-    "settled_rms_task_error",
-    "final_task_error",
-    "peak_torque",
-    "control_energy",
-    "saturated_steps",
-    "run_time_s",
-];
-
-/// The four controllers of `spw compare`, as `(name, label, controller table,
-/// estimate model)`: what `src/cli/compare.rs` runs, on the same plant and reference.
-fn compare_variants(
-    base: &Scenario,
-) -> spw::Result<Vec<(&'static str, &'static str, Table, &'static str)>> {
-    let resolved = base.resolved_table()?;
-    let ctl = resolved
-        .get("controller")
-        .and_then(Value::as_table)
-        .cloned()
-        .unwrap_or_default();
-    let kind = ctl.get("kind").and_then(Value::as_str).unwrap_or("");
-    // PD and fuzzy PD share their base gains so that only the self-tuning differs.
-    let (kp, kd) = match kind {
-        "fuzzy_computed_torque" => (ctl.get("kp0").cloned(), ctl.get("kd0").cloned()),
-        "computed_torque" => (ctl.get("kp").cloned(), ctl.get("kd").cloned()),
-        _ => (None, None),
-    };
-    let mut pd = Table::new();
-    pd.insert("kind".into(), Value::String("computed_torque".into()));
-    if let (Some(kp), Some(kd)) = (&kp, &kd) {
-        pd.insert("kp".into(), kp.clone());
-        pd.insert("kd".into(), kd.clone());
-    }
-    let fuzzy = if kind == "fuzzy_computed_torque" {
-        ctl.clone()
-    } else {
-        let mut t = Table::new();
-        t.insert("kind".into(), Value::String("fuzzy_computed_torque".into()));
-        if let (Some(kp), Some(kd)) = (&kp, &kd) {
-            t.insert("kp0".into(), kp.clone());
-            t.insert("kd0".into(), kd.clone());
-        }
-        t
-    };
-    let pid = if kind == "pid" {
-        ctl.clone()
-    } else {
-        let mut t = Table::new();
-        t.insert("kind".into(), Value::String("pid".into()));
-        t
-    };
-    Ok(vec![
-        ("pid", "PID (independent joints)", pid, "lumped"),
-        (
-            "ct_pd",
-            "computed-torque PD, lumped estimate",
-            pd.clone(),
-            "lumped",
-        ),
-        (
-            "fuzzy_ct_pd",
-            "fuzzy computed-torque PD, lumped estimate",
-            fuzzy,
-            "lumped",
-        ),
-        (
-            "ct_pd_full",
-            "computed-torque PD, full model (ideal)",
-            pd,
-            "full",
-        ),
-    ])
-}
-
 /// The scenario under the four controllers of `spw compare` (PID, computed-
 /// torque PD, fuzzy computed-torque PD, each on the lumped estimate, and the
 /// ideal computed torque on the full model), run in parallel without the GIL.
@@ -366,43 +286,28 @@ fn compare_variants(
 #[pyfunction]
 pub fn compare<'py>(py: Python<'py>, sc: &Bound<'py, PyScenario>) -> PyResult<Bound<'py, PyDict>> {
     let base = sc.borrow().scenario.clone();
-    let variants = compare_variants(&base).map_err(to_py)?;
-    let scenarios: Vec<(&str, &str, Scenario)> = variants
-        .into_iter()
-        .map(|(dir, label, ctl, estimate)| {
-            base.with_overrides(&[
-                ("controller".into(), Value::Table(ctl)),
-                ("estimate.model".into(), Value::String(estimate.into())),
-            ])
-            .map(|s| (dir, label, s))
-            .map_err(|e| input(format!("building the {label} variant: {e}")))
-        })
-        .collect::<PyResult<_>>()?;
-    let outputs: Vec<Result<RunOutput, String>> = py.detach(|| {
-        scenarios
-            .par_iter()
-            .map(|(_, label, s)| {
-                s.run(&mut |_| {})
-                    .map_err(|e| format!("running {label}: {e}"))
-            })
-            .collect()
-    });
+    let comparison = py
+        .detach(|| spw::report::compare::compare(&base))
+        .map_err(to_py)?;
     let rows = PyList::empty(py);
     let runs = PyDict::new(py);
-    for ((name, label, s), out) in scenarios.iter().zip(outputs) {
-        let out = out.map_err(input)?;
+    for (variant, out) in &comparison.runs {
         let m = &out.metrics;
         let row = PyDict::new(py);
-        row.set_item("controller", *name)?;
-        row.set_item("label", *label)?;
+        row.set_item("controller", variant.key)?;
+        row.set_item("label", variant.label)?;
         row.set_item("status", if m.completed { "completed" } else { "stopped" })?;
         let values = serde_json::to_value(m).map_err(|e| input(e.to_string()))?;
-        for key in COMPARE_METRICS {
+        let keys = METRICS.iter().map(|m| m.key).chain(["run_time_s"]);
+        for key in keys {
             let v = values.get(key).cloned().unwrap_or(serde_json::Value::Null);
             row.set_item(key, from_json(py, &v)?)?;
         }
         rows.append(row)?;
-        runs.set_item(*name, Py::new(py, run_result(py, &s.name, &out)?)?)?;
+        runs.set_item(
+            variant.key,
+            Py::new(py, run_result(py, &variant.scenario.name, out)?)?,
+        )?;
     }
     let d = PyDict::new(py);
     d.set_item("rows", rows)?;

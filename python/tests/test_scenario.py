@@ -66,7 +66,7 @@ def test_bad_scenarios_raise_with_spw_messages(tmp_path):
     before = sc.to_toml()
     with pytest.raises(spw.SpwError, match="sim.control_rate"):
         sc.set("sim.control_rate", -5.0)
-    with pytest.raises(spw.SpwError, match="unknown field `kpp`"):
+    with pytest.raises(spw.SpwError, match=r"controller\.kpp: unknown key"):
         sc.set("controller.kpp", 1.0)
     assert sc.to_toml() == before  # unchanged after an error
     with pytest.raises(spw.FileError, match="cannot read scenario"):
