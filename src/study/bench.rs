@@ -37,7 +37,7 @@ pub fn reference(period: f64) -> IntegratorConfig {
     }
 }
 
-/// An independent check of [`reference`]: RK4 at 40 steps per period (a
+/// An independent check of [`reference()`]: RK4 at 40 steps per period (a
 /// different method on a different grid). Their distance is what the
 /// reference may be off by, rounding included.
 pub fn reference_check(period: f64) -> IntegratorConfig {
@@ -127,7 +127,7 @@ pub struct WorkPrecision {
     pub scenario: String,
     pub control_period: f64,
     pub rows: usize,
-    /// Largest joint-angle difference between [`reference`] and
+    /// Largest joint-angle difference between [`reference()`] and
     /// [`reference_check`] at the last row and over every row, rad: the
     /// reference's own error is about this or less.
     pub reference_uncertainty: (f64, f64),
