@@ -2,6 +2,20 @@
 //! whose every section and key is optional. What a file leaves out takes the
 //! value of the default experiment (the paper's, `scenarios/paper.toml`,
 //! embedded in the binary).
+//!
+//! ```
+//! use spw::scenario::Scenario;
+//!
+//! // A file's text (every key optional), on top of the paper's experiment.
+//! let mut s = Scenario::from_toml_str("[sim]\nduration = 0.2\n", ".".as_ref())?;
+//! s.set("plant.platform_mass", 0.06.into())?; // a typed key, validated
+//! let out = s.run(&mut |_fraction| {})?;
+//! assert!(out.metrics.completed && out.result.rows.len() == 201);
+//! // The resolved scenario reproduces the run when read back.
+//! let again = Scenario::from_toml_str(&s.to_toml_string()?, ".".as_ref())?;
+//! assert_eq!(again.run(&mut |_| {})?.result.rows, out.result.rows);
+//! # Ok::<(), spw::Error>(())
+//! ```
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -316,6 +330,21 @@ fn key_error<T: for<'de> Deserialize<'de>>(
     fallback
 }
 
+/// The wrist of a scenario file: its `[mechanism]` table on top of the
+/// paper's geometry (the file's other sections are not read). What the
+/// kinematic commands take as `--mechanism FILE`.
+pub fn mechanism_from_file(path: &Path) -> Result<Mechanism> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))?;
+    let user: Table = toml::from_str(&text)
+        .map_err(|e| Error::InvalidInput(format!("parsing {}: {e}", path.display())))?;
+    let config: MechanismConfig = section(&user, "mechanism", "mechanism")
+        .map_err(|e| key_error::<MechanismConfig>(&text, &user, &Table::new(), "mechanism", e))
+        .map_err(|e| Error::InvalidInput(format!("{} {e}", path.display())))?;
+    config
+        .build()
+        .map_err(|e| e.context(format!("{}: [mechanism]", path.display())))
+}
+
 /// Splits `extra` keys out of a table, deserialising the rest as mechanism keys.
 fn mechanism_overrides(
     table: &Table,
@@ -340,7 +369,13 @@ fn mechanism_overrides(
 }
 
 impl Scenario {
-    /// Reads a scenario file; relative paths in it are resolved against its folder.
+    /// Reads a scenario file; relative paths in it are resolved against its
+    /// folder; an error names the file, the line and the key.
+    ///
+    /// ```
+    /// let e = spw::scenario::Scenario::from_file("no/such.toml".as_ref()).unwrap_err();
+    /// assert!(matches!(e.root(), spw::Error::Io { .. }));
+    /// ```
     pub fn from_file(path: &Path) -> Result<Scenario> {
         let text =
             std::fs::read_to_string(path).map_err(|e| Error::io("reading scenario", path, e))?;
@@ -503,7 +538,28 @@ impl Scenario {
         })
     }
 
-    /// Builds the plant, the estimate, the reference and the controller.
+    /// Builds the plant, the estimate, the reference and the controller: the
+    /// parts of a [`crate::sim::Simulation`] for a caller that owns the loop.
+    ///
+    /// ```
+    /// use spw::scenario::Scenario;
+    /// use spw::sim::{Simulation, Step};
+    ///
+    /// let s = Scenario::from_toml_str("[sim]\nduration = 0.05\n", ".".as_ref())?;
+    /// let mut setup = s.setup()?;
+    /// let mut sim = Simulation::new(
+    ///     &setup.plant,
+    ///     setup.controller.as_mut(),
+    ///     setup.trajectory.as_ref(),
+    ///     &setup.settings,
+    /// )?;
+    /// let mut rows = 0;
+    /// while let Step::Row(_) = sim.step() {
+    ///     rows += 1;
+    /// }
+    /// assert_eq!(rows, 51); // t = 0, 1 ms, ..., 50 ms
+    /// # Ok::<(), spw::Error>(())
+    /// ```
     pub fn setup(&self) -> Result<Setup> {
         let plant = Plant::new(
             FullModel::new(self.plant_mechanism()?),
@@ -537,7 +593,19 @@ impl Scenario {
         })
     }
 
-    /// Runs the scenario, timing it.
+    /// Runs the scenario, timing it; `progress` gets the fraction done.
+    /// A run that stops early (divergence, singularity, left workspace) is
+    /// an `Ok` with [`crate::sim::Outcome::Stopped`] and the log so far; an
+    /// `Err` is a scenario that cannot start.
+    ///
+    /// ```
+    /// use spw::scenario::Scenario;
+    ///
+    /// let s = Scenario::from_toml_str("[sim]\nduration = 0.1\n", ".".as_ref())?;
+    /// let out = s.run(&mut |_| {})?;
+    /// println!("RMS task error {:.4} mm", out.metrics.rms_task_error * 1e3);
+    /// # Ok::<(), spw::Error>(())
+    /// ```
     pub fn run(&self, progress: &mut dyn FnMut(f64)) -> Result<RunOutput> {
         let mut setup = self.setup()?;
         let start = Instant::now();
@@ -625,13 +693,157 @@ impl Scenario {
     }
 
     /// This scenario with some keys set by dotted path (`"plant.platform_mass"`,
-    /// `"controller.kp"`, `"sim.sensors.angle_noise"`), validated again.
+    /// `"controller.kp"`, `"sim.sensors.angle_noise"`), validated again: each
+    /// key by [`Self::set`], a whole section given as a table through the
+    /// scenario's TOML form (merged on top of the default experiment, as a
+    /// file's section is).
+    ///
+    /// ```
+    /// use spw::scenario::Scenario;
+    ///
+    /// let heavy = Scenario::default().with_overrides(&[
+    ///     ("plant.payload_mass".into(), 0.02.into()),
+    ///     ("sim.duration".into(), 1.0.into()),
+    /// ])?;
+    /// assert_eq!(heavy.sim.duration, Some(1.0));
+    /// # Ok::<(), spw::Error>(())
+    /// ```
     pub fn with_overrides(&self, overrides: &[(String, Value)]) -> Result<Scenario> {
-        let mut table = self.resolved_table()?;
-        for (path, value) in overrides {
-            set_path(&mut table, path, value.clone())?;
+        let mut out = self.clone();
+        let (whole, keys): (Vec<_>, Vec<_>) = overrides
+            .iter()
+            .partition(|(path, _)| !path.contains('.') && SECTIONS.contains(&path.as_str()));
+        if !whole.is_empty() {
+            let mut table = out.resolved_table()?;
+            for (path, value) in whole {
+                set_path(&mut table, path, value.clone())?;
+            }
+            out = Scenario::from_table(&table, &self.base_dir)?;
         }
-        Scenario::from_table(&table, &self.base_dir)
+        for (path, value) in keys {
+            out.set_key(path, value.clone())?;
+        }
+        out.validate()?;
+        Ok(out)
+    }
+
+    /// Sets one key by dotted path on the typed scenario (no TOML text is
+    /// written or read), then validates the whole scenario; on an error the
+    /// scenario is unchanged. Setting `kind` of `[controller]` or
+    /// `[trajectory]` starts that section afresh from the new kind's
+    /// defaults. What the scenario derives (link inertias from masses, the
+    /// run's duration from the reference) is fixed at its current value
+    /// first, so a set key means what the same edit of the resolved
+    /// `scenario.toml` of a run means. What studies and tuning use for every
+    /// run.
+    ///
+    /// ```
+    /// use spw::scenario::Scenario;
+    ///
+    /// let mut s = Scenario::default();
+    /// s.set("plant.platform_mass", 0.06.into())?;
+    /// s.set("controller.kind", "computed_torque".into())?;
+    /// s.set("controller.kp", toml::Value::Array(vec![300.0.into(); 3]))?;
+    /// assert!(s.to_toml_string()?.contains("kp = [300.0, 300.0, 300.0]"));
+    /// let e = s.set("controller.kpp", 1.0.into()).unwrap_err();
+    /// assert!(e.to_string().starts_with("controller.kpp: unknown key"), "{e}");
+    /// # Ok::<(), spw::Error>(())
+    /// ```
+    pub fn set(&mut self, path: &str, value: Value) -> Result<()> {
+        let mut next = self.clone();
+        next.set_key(path, value)?;
+        next.validate()?;
+        *self = next;
+        Ok(())
+    }
+
+    /// [`Self::set`] without the validation of the whole scenario.
+    fn set_key(&mut self, path: &str, value: Value) -> Result<()> {
+        // What the scenario derives is fixed first, as the resolved file
+        // writes it out (see `to_toml_string`): a new mass keeps the link
+        // inertias, a new reference keeps the run's duration. A set key then
+        // means what the same edit of the run's `scenario.toml` means, and a
+        // study's runs do not depend on how their keys were set.
+        let nominal = self.nominal_mechanism()?;
+        self.mechanism = MechanismConfig::from_params(nominal.params());
+        if self.sim.duration.is_none() {
+            self.sim.duration = Some(self.trajectory.build(&nominal, &self.base_dir)?.duration());
+        }
+        let (head, rest) = match path.split_once('.') {
+            Some((h, r)) => (h, Some(r)),
+            None => (path, None),
+        };
+        let rest = rest.filter(|r| !r.is_empty()).ok_or_else(|| match head {
+            "name" | "description" => Error::InvalidInput(String::new()),
+            _ => Error::InvalidInput(format!(
+                "`{path}` is not a key path (use `section.key`, e.g. `sim.duration`)"
+            )),
+        });
+        match (head, rest) {
+            ("name", _) => match &value {
+                Value::String(s) if valid_name(s) => self.name = s.clone(),
+                other => {
+                    return Err(Error::invalid(
+                        "name",
+                        other,
+                        "must be a non-empty string of letters, digits, '-', '_' or '.' (it names the output folder)",
+                    ));
+                }
+            },
+            ("description", _) => match value {
+                Value::String(s) => self.description = Some(s),
+                other => return Err(Error::invalid("description", other, "must be a string")),
+            },
+            (_, Err(e)) => return Err(e),
+            ("mechanism", Ok(r)) => set_in(&mut self.mechanism, "mechanism", r, value)?,
+            ("plant", Ok(r)) => match r.split_once('.') {
+                Some(("friction", k)) => {
+                    set_in(&mut self.plant.friction, "plant.friction", k, value)?
+                }
+                Some(("disturbance", k)) => {
+                    set_in(&mut self.plant.disturbance, "plant.disturbance", k, value)?
+                }
+                _ if r == "friction" || r == "disturbance" => {
+                    return Err(Error::InvalidInput(format!(
+                        "`{path}` is a table: set its keys (`{path}.KEY`)"
+                    )));
+                }
+                _ => set_in(&mut self.plant.overrides, "plant", r, value)?,
+            },
+            ("estimate", Ok("model")) => {
+                self.estimate.model = value.clone().try_into().map_err(|_| {
+                    Error::invalid("estimate.model", &value, "must be \"lumped\" or \"full\"")
+                })?
+            }
+            ("estimate", Ok("variant")) => {
+                self.estimate.variant = value.clone().try_into().map_err(|_| {
+                    Error::invalid(
+                        "estimate.variant",
+                        &value,
+                        "must be \"paper\" or \"consistent\"",
+                    )
+                })?
+            }
+            ("estimate", Ok(r)) => set_in(&mut self.estimate.overrides, "estimate", r, value)?,
+            ("trajectory", Ok("kind")) => self.trajectory = fresh_kind("trajectory", value)?,
+            ("trajectory", Ok(r)) => set_in(&mut self.trajectory, "trajectory", r, value)?,
+            ("controller", Ok("kind")) => self.controller = fresh_kind("controller", value)?,
+            ("controller", Ok(r)) => {
+                let mut one = Table::new();
+                set_path(&mut one, r, value.clone())?;
+                crate::control::config::check_renamed_keys(&one, "controller")?;
+                set_in(&mut self.controller, "controller", r, value)?
+            }
+            ("sim", Ok(r)) => set_in(&mut self.sim, "sim", r, value)?,
+            ("output", Ok(r)) => set_in(&mut self.output, "output", r, value)?,
+            _ => {
+                return Err(Error::InvalidInput(format!(
+                    "unknown section `{head}` in `{path}` (known: name, description, mechanism, plant, \
+                     estimate, trajectory, controller, sim, output)"
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The output folder: `[output] dir`, else `out/<name>`.
@@ -641,6 +853,48 @@ impl Scenario {
             .clone()
             .unwrap_or_else(|| Path::new("out").join(&self.name))
     }
+}
+
+/// Sets `key` (a dotted path inside the section) of a typed section by way
+/// of its serde form, and reads the section back; an error names
+/// `section.key`, what it takes and what it got.
+fn set_in<T: Serialize + for<'de> Deserialize<'de>>(
+    target: &mut T,
+    section: &str,
+    key: &str,
+    value: Value,
+) -> Result<()> {
+    let mut table = match to_value(section, &*target)? {
+        Value::Table(t) => t,
+        _ => Table::new(),
+    };
+    let current = table.clone();
+    set_path(&mut table, key, value.clone())?;
+    match Value::Table(table).try_into::<T>() {
+        Ok(v) => {
+            *target = v;
+            Ok(())
+        }
+        Err(e) => {
+            let mut mine = Table::new();
+            set_path(&mut mine, key, value)?;
+            let user = Table::from_iter([(section.to_string(), Value::Table(mine))]);
+            let defaults = Table::from_iter([(section.to_string(), Value::Table(current))]);
+            let fallback = Error::InvalidInput(format!("{section}.{key}: {}", e.message()));
+            Err(key_error::<T>("", &user, &defaults, section, fallback))
+        }
+    }
+}
+
+/// A tagged section (`[controller]`, `[trajectory]`) of the kind `value`
+/// names, with that kind's defaults.
+fn fresh_kind<T: for<'de> Deserialize<'de>>(section: &str, value: Value) -> Result<T> {
+    let table = Table::from_iter([("kind".to_string(), value.clone())]);
+    Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            Error::invalid(format!("{section}.kind"), &value, e.message())
+        })
 }
 
 /// The value at a dotted path of a table, if any.

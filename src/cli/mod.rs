@@ -30,7 +30,7 @@ mod study;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(
@@ -83,27 +83,6 @@ enum Command {
     Eval,
 }
 
-impl Command {
-    /// The command's name, as recorded in the manifest of its output folders.
-    fn name(&self) -> &'static str {
-        match self {
-            Command::Ik(_) => "ik",
-            Command::Fk(_) => "fk",
-            Command::Workspace(_) => "workspace",
-            Command::Trajectory(_) => "trajectory",
-            Command::Fuzzy { .. } => "fuzzy",
-            Command::Simulate(_) => "simulate",
-            Command::ModelError(_) => "model-error",
-            Command::Compare(_) => "compare",
-            Command::Sweep(_) => "sweep",
-            Command::Tune(_) => "tune",
-            Command::Eval => "eval",
-            Command::Export { .. } => "export",
-            Command::Report(_) => "report",
-        }
-    }
-}
-
 /// Writes a command's text to standard output. A reader that closed the pipe
 /// early (`spw trajectory | head`) has all it wanted: not an error, and no panic
 /// as `println!` would.
@@ -119,8 +98,11 @@ pub fn emit(text: &str) -> anyhow::Result<()> {
 
 /// Parses the command line and runs it; errors print as one clear message.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    spw::report::output::set_writer(cli.command.name(), cli.force);
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    // The command's name, as recorded in the manifest of its output folders.
+    let name = matches.subcommand_name().unwrap_or("spw");
+    spw::report::output::set_writer(name, cli.force);
     // An interrupted command leaves no staging folder behind (the old output
     // stays, or the new one is complete); exit status 130 as after SIGINT.
     if let Err(e) = ctrlc::set_handler(|| {

@@ -51,48 +51,9 @@ pub fn run_with_progress(scenario: &Scenario, label: &str) -> Result<RunOutput> 
     Ok(out)
 }
 
-fn fmt_opt(v: Option<f64>, scale: f64, unit: &str) -> String {
-    v.map_or("never".to_string(), |x| format!("{:.4} {unit}", x * scale))
-}
-
-/// The one-screen summary of a run.
+/// The one-screen summary of a run, and where its files are.
 pub fn print_summary(scenario: &Scenario, out: &RunOutput, dir: &Path) {
-    let m = &out.metrics;
-    let controller = &out.controller;
-    say!("scenario {} — controller {controller}", scenario.name);
-    say!(
-        "  simulated {:.3} s in {:.3} s wall clock ({} control steps, {} plant steps)",
-        m.simulated_time,
-        m.run_time_s,
-        out.result.rows.len(),
-        out.result.integrator_steps
-    );
-    say!(
-        "  task error:  RMS {:.4} mm, max {:.4} mm, final {:.4} mm",
-        m.rms_task_error * 1e3,
-        m.max_task_error * 1e3,
-        m.final_task_error * 1e3
-    );
-    say!(
-        "  joint error: RMS {:.4} deg, max {:.4} deg",
-        m.rms_joint_error.to_degrees(),
-        m.max_joint_error.to_degrees()
-    );
-    say!(
-        "  settling (task error within {:.3} mm): {}; after it RMS {}",
-        m.settling_band * 1e3,
-        fmt_opt(m.settling_time, 1.0, "s"),
-        fmt_opt(m.settled_rms_task_error, 1e3, "mm")
-    );
-    say!(
-        "  peak torque {:.4} N m, control energy {:.6} N^2 m^2 s, saturated steps {}",
-        m.peak_torque,
-        m.control_energy,
-        m.saturated_steps
-    );
-    if let Outcome::Stopped { message, .. } = &out.result.outcome {
-        say!("  STOPPED: {message}");
-    }
+    print!("{}", run::summary_text(scenario, out));
     say!("  wrote {}", dir.display());
 }
 

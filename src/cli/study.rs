@@ -7,9 +7,8 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use spw::error::IoContext as _;
-use spw::report::output::{StagedDir, check_destination};
-use spw::report::plot::save_figure;
-use spw::study::summary::{Summary, case_label};
+use spw::report::output::check_destination;
+use spw::study::summary::Summary;
 use spw::study::tune::Evaluation;
 use spw::study::{Manifest, Study, Subset, SweepOptions};
 
@@ -91,34 +90,7 @@ fn progress_bar() -> ProgressBar {
 }
 
 fn print_cases(m: &Manifest, s: &Summary) {
-    const SHOWN: usize = 12;
-    for c in s.cases.iter().take(SHOWN) {
-        let f = &c.failures;
-        let rms = &c.metrics["rms_task_error"];
-        let rms = match (rms.p5, rms.p50, rms.p95) {
-            (Some(a), Some(b), Some(d)) => {
-                format!("{:.4} / {:.4} / {:.4} mm", a * 1e3, b * 1e3, d * 1e3)
-            }
-            _ => "no value".into(),
-        };
-        say!(
-            "  {}: {} runs, {} completed ({} diverged, {} singular, {} left the workspace, {} controller errors), {} saturated; RMS task error p5/p50/p95 {rms}",
-            case_label(m, c),
-            c.runs,
-            c.completed,
-            f.diverged,
-            f.singular,
-            f.left_workspace,
-            f.controller,
-            c.saturated
-        );
-    }
-    if s.cases.len() > SHOWN {
-        say!(
-            "  ... and {} more cases (summary.md)",
-            s.cases.len() - SHOWN
-        );
-    }
+    print!("{}", s.overview(m, 12));
 }
 
 pub fn sweep(a: SweepArgs) -> Result<()> {
@@ -256,18 +228,7 @@ pub fn tune(a: TuneArgs) -> Result<()> {
     }
     let result = spw::study::tune(&study, a.iterations, a.threads, Some(&on_eval))?;
     let snippet = result.snippet(&study)?;
-    let dir = StagedDir::new(&target)?;
-    dir.write("best.toml", snippet.as_bytes())?;
-    dir.write("history.csv", result.history_csv().as_bytes())?;
-    dir.write(
-        "tune.json",
-        (serde_json::to_string_pretty(&result)? + "\n").as_bytes(),
-    )?;
-    dir.write("study.toml", study.source.as_bytes())?;
-    if !a.no_figures {
-        save_figure(&result.history_figure(), &dir.path(""), "history")?;
-    }
-    let written = dir.commit()?;
+    let written = result.write(&study, &target, !a.no_figures)?;
     let b = &result.evaluations[result.best];
     say!(
         "\nbest of {} evaluations ({}): evaluation {}, objective {:.6}: {}",

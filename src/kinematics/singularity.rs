@@ -41,6 +41,44 @@ pub struct SingularityMeasures {
     pub cond_j: f64,
 }
 
+/// How close to a singularity a configuration may come before
+/// [`SingularityMeasures::warnings`] speaks (dimensionless measures; the
+/// kinematics refuses only below [`SingularityLimits::default`]'s 1e-6).
+pub const WARN_SINGULARITY: f64 = 0.01;
+
+impl SingularityMeasures {
+    /// Warnings for a configuration within [`WARN_SINGULARITY`] of a serial
+    /// (`B_ii = 0`) or parallel (`det A = 0`) singularity: forward
+    /// kinematics still has an answer there, but the working mode and the
+    /// velocity maps do not. Empty when the configuration is clear of both.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let legs: Vec<String> = (0..3)
+            .filter(|&i| self.b_normalized[i].abs() < WARN_SINGULARITY)
+            .map(|i| (i + 1).to_string())
+            .collect();
+        if !legs.is_empty() {
+            out.push(format!(
+                "serial singularity: B_ii / (|p| l) = [{:.4}, {:.4}, {:.4}], within {WARN_SINGULARITY} of 0 \
+                 for leg(s) {}: there the knee-out and knee-in branches meet (the working mode is \
+                 undefined) and the leg's joint rate does not move the platform to first order",
+                self.b_normalized.x,
+                self.b_normalized.y,
+                self.b_normalized.z,
+                legs.join(", ")
+            ));
+        }
+        if self.det_a_normalized.abs() < WARN_SINGULARITY {
+            out.push(format!(
+                "parallel singularity: det A normalized = {:.4}, within {WARN_SINGULARITY} of 0: \
+                 the platform can move with the joints locked",
+                self.det_a_normalized
+            ));
+        }
+        out
+    }
+}
+
 /// The singularity measures at joint angles `q` (no limit is applied).
 ///
 /// Fails only where the forward kinematics does (collinear spherical joints,

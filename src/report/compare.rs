@@ -150,6 +150,18 @@ const TABLE: [&str; 7] = [
 ];
 
 /// Runs the four variants of `base` in parallel (rayon's current pool).
+///
+/// ```
+/// use spw::report::compare::compare;
+/// use spw::scenario::Scenario;
+///
+/// let base = Scenario::from_toml_str("[sim]\nduration = 0.05", ".".as_ref())?;
+/// let c = compare(&base)?;
+/// let csv = String::from_utf8(c.csv()?).unwrap();
+/// assert_eq!(csv.lines().count(), 1 + 4); // the header and one row per controller
+/// assert!(csv.starts_with("controller,label,status,rms_task_error,"));
+/// # Ok::<(), spw::Error>(())
+/// ```
 pub fn compare(base: &Scenario) -> Result<Comparison> {
     let variants = variants(base)?;
     let outputs: Vec<RunOutput> = variants

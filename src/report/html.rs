@@ -450,6 +450,54 @@ pub fn write_page(path: &Path, html: &str) -> Result<()> {
     atomic_write(path, html.as_bytes()).with_context(|| format!("writing {}", path.display()))
 }
 
+/// Rebuilds `dir/report.html` from the files of a run (`scenario.toml`,
+/// `timeseries.csv`, `summary.json`) or of a comparison (`compare.csv` and
+/// one such folder per controller), as `spw report DIR` does; returns the
+/// page's path.
+pub fn rebuild(dir: &Path) -> Result<std::path::PathBuf> {
+    let page = if dir.join("compare.csv").is_file() {
+        let path = dir.join("compare.csv");
+        let mut reader =
+            csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+        let mut names = Vec::new();
+        for record in reader.records() {
+            let record = record.with_context(|| format!("reading {}", path.display()))?;
+            ensure!(
+                record.len() >= 2,
+                "{}: a row without controller and label",
+                path.display()
+            );
+            names.push((record[0].to_string(), record[1].to_string()));
+        }
+        let loaded: Vec<LoadedRun> = names
+            .iter()
+            .map(|(name, _)| LoadedRun::read(&dir.join(name)))
+            .collect::<Result<_>>()?;
+        let views: Vec<_> = loaded
+            .iter()
+            .zip(&names)
+            .map(|(run, (name, label))| run.view(name, label))
+            .collect();
+        let scenario = loaded.first().map_or("", |r| r.scenario.name.as_str());
+        runs_page(&format!("spw compare: {scenario}"), &views)?
+    } else if dir.join("timeseries.csv").is_file() {
+        let run = LoadedRun::read(dir)?;
+        let controller = run.controller();
+        runs_page(
+            &format!("spw simulate: {}, {controller}", run.scenario.name),
+            &[run.view(".", &controller)],
+        )?
+    } else {
+        return Err(crate::Error::InvalidInput(format!(
+            "{} holds neither a run (timeseries.csv) nor a comparison (compare.csv)",
+            dir.display()
+        )));
+    };
+    let path = dir.join("report.html");
+    write_page(&path, &page)?;
+    Ok(path)
+}
+
 /// The page of one run of `scenario` (what `spw simulate` writes as `report.html`).
 pub fn simulate_page(scenario: &Scenario, out: &RunOutput) -> Result<String> {
     let mech = scenario.plant_mechanism()?;

@@ -10,3 +10,4 @@ pub mod output;
 pub mod plot;
 pub mod run;
 pub mod surface;
+pub mod workspace;

@@ -43,10 +43,26 @@ fn sibling(path: &Path, suffix: &str) -> Result<PathBuf> {
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    atomic_write_with(path, |w| w.write_all(bytes))
+}
+
+/// Writes `path` atomically through `write`, which streams into a buffered
+/// temporary file in the same folder; the file is renamed into place only
+/// when `write` and the flush succeed, and removed otherwise (whole or not
+/// at all, for outputs too large to hold in memory).
+pub fn atomic_write_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<fs::File>) -> std::io::Result<()>,
+) -> Result<()> {
     let tmp = sibling(path, "tmp")?;
     let result = (|| -> Result<()> {
-        let mut f = fs::File::create(&tmp).io("creating", &tmp)?;
-        f.write_all(bytes).io("writing", &tmp)?;
+        let f = fs::File::create(&tmp).io("creating", &tmp)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        write(&mut w).io("writing", &tmp)?;
+        let f = w
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .io("writing", &tmp)?;
         f.sync_all().io("writing", &tmp)?;
         fs::rename(&tmp, path).io(&format!("renaming {} to", tmp.display()), path)
     })();

@@ -132,6 +132,43 @@ pub struct Summary {
 const MAX_REASONS: usize = 20;
 
 impl Summary {
+    /// What `spw sweep` prints: one line per case (at most `shown`, then a
+    /// count of the rest) with its runs, failures by kind, saturated runs
+    /// and the 5th, 50th and 95th percentiles of the RMS task error.
+    pub fn overview(&self, m: &Manifest, shown: usize) -> String {
+        let (s, mut out) = (self, String::new());
+        for c in s.cases.iter().take(shown) {
+            let f = &c.failures;
+            let rms = &c.metrics["rms_task_error"];
+            let rms = match (rms.p5, rms.p50, rms.p95) {
+                (Some(a), Some(b), Some(d)) => {
+                    format!("{:.4} / {:.4} / {:.4} mm", a * 1e3, b * 1e3, d * 1e3)
+                }
+                _ => "no value".into(),
+            };
+            let _ = writeln!(
+                out,
+                "  {}: {} runs, {} completed ({} diverged, {} singular, {} left the workspace, {} controller errors), {} saturated; RMS task error p5/p50/p95 {rms}",
+                case_label(m, c),
+                c.runs,
+                c.completed,
+                f.diverged,
+                f.singular,
+                f.left_workspace,
+                f.controller,
+                c.saturated
+            );
+        }
+        if s.cases.len() > shown {
+            let _ = writeln!(
+                out,
+                "  ... and {} more cases (summary.md)",
+                s.cases.len() - shown
+            );
+        }
+        out
+    }
+
     /// The summary of `records` (sorted by run index).
     pub fn of(m: &Manifest, records: &[RunRecord]) -> Summary {
         let n_ctl = m.controllers.len();

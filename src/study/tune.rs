@@ -628,6 +628,29 @@ impl TuneResult {
         ))
     }
 
+    /// Writes the output folder of `spw tune` at `target` (replaced whole,
+    /// only if spw wrote it): `best.toml` (the [`Self::snippet`]),
+    /// `history.csv`, `tune.json` (this result), `study.toml` (the study
+    /// file as given) and, with `figures`, the history figure. Returns the
+    /// folder written.
+    pub fn write(
+        &self,
+        study: &Study,
+        target: &std::path::Path,
+        figures: bool,
+    ) -> Result<std::path::PathBuf> {
+        let dir = crate::report::output::StagedDir::new(target)?;
+        dir.write("best.toml", self.snippet(study)?.as_bytes())?;
+        dir.write("history.csv", self.history_csv().as_bytes())?;
+        let json = serde_json::to_string_pretty(self).context("writing tune.json")? + "\n";
+        dir.write("tune.json", json.as_bytes())?;
+        dir.write("study.toml", study.source.as_bytes())?;
+        if figures {
+            crate::report::plot::save_figure(&self.history_figure(), &dir.path(""), "history")?;
+        }
+        dir.commit()
+    }
+
     /// The best-so-far objective after each evaluation.
     pub fn best_so_far(&self) -> Vec<f64> {
         let mut best = f64::INFINITY;

@@ -130,3 +130,65 @@ pub fn task_to_joint(mech: &Mechanism, point: &TaskPoint, mode: WorkingMode) -> 
         .ok_or_else(|| Error::Numerical("the Jacobian is singular".into()))?;
     Ok(JointPoint { q, qd, qdd })
 }
+
+/// Most rows [`sample_task_path`] returns (a million).
+pub const MAX_SAMPLED_ROWS: f64 = 1e6;
+
+/// One sample of a task-space path: the time, the task point, its joint
+/// image by exact inverse kinematics, and `cond J` there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathSample {
+    pub t: f64,
+    pub task: TaskPoint,
+    pub joint: JointPoint,
+    pub cond_j: f64,
+}
+
+/// `path` every `step` seconds from 0, and at its end whether or not the
+/// step divides the duration, mapped to joint space in `mode` (what
+/// `spw trajectory` prints). Fails at the first unreachable or singular
+/// sample, naming its time; `step` must give at most [`MAX_SAMPLED_ROWS`] rows.
+pub fn sample_task_path(
+    mech: &Mechanism,
+    path: &dyn TaskTrajectory,
+    mode: WorkingMode,
+    step: f64,
+) -> Result<Vec<PathSample>> {
+    let duration = path.duration();
+    if !(step.is_finite() && step > 0.0) {
+        return Err(Error::invalid(
+            "step",
+            step,
+            "must be a positive number of seconds",
+        ));
+    }
+    if duration / step > MAX_SAMPLED_ROWS {
+        return Err(Error::invalid(
+            "step",
+            step,
+            format!(
+                "gives more than a million rows over {duration} s; use a step of at least {:e} s",
+                duration / MAX_SAMPLED_ROWS
+            ),
+        ));
+    }
+    // Whole steps short of the end (by more than rounding), then the end itself.
+    let whole = (duration / step * (1.0 - 1e-12)).floor() as usize;
+    let times = (0..=whole)
+        .map(|k| k as f64 * step)
+        .chain(std::iter::once(duration));
+    times
+        .map(|t| {
+            let task = path.task_point(t);
+            let joint =
+                task_to_joint(mech, &task, mode).map_err(|e| e.context(format!("at t = {t} s")))?;
+            let cond_j = crate::kinematics::singularity_measures(mech, &joint.q)?.cond_j;
+            Ok(PathSample {
+                t,
+                task,
+                joint,
+                cond_j,
+            })
+        })
+        .collect()
+}

@@ -216,3 +216,120 @@ fn a_reference_that_nears_a_singularity_is_refused_before_the_run() {
     );
     assert!(err("[sim]\nmax_reference_cond = 0.5\n").contains("sim.max_reference_cond"));
 }
+
+/// Every leaf of a resolved table, as `(dotted path, value)`.
+fn leaves(t: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in t {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(inner) => leaves(inner, &path, out),
+            _ => out.push((path, v.clone())),
+        }
+    }
+}
+
+/// A different value of the same type (numbers scaled by 1.1, booleans flipped).
+fn nudged(v: &toml::Value) -> toml::Value {
+    use toml::Value::*;
+    match v {
+        Float(x) if *x != 0.0 => Float(x * 1.1),
+        Float(_) => Float(1e-3),
+        Integer(i) => Integer(i + 1),
+        Boolean(b) => Boolean(!b),
+        Array(a) => Array(a.iter().map(nudged).collect()),
+        other => other.clone(),
+    }
+}
+
+#[test]
+fn a_typed_key_set_equals_the_scenario_written_edited_and_read_back() {
+    // Scenario::set edits the typed sections; the reference writes the
+    // resolved TOML, edits the key there and parses it again. For every key
+    // of the default experiment and of a computed-torque, a circle and a
+    // PID variant, both give the same scenario or both refuse the value.
+    let bases = [
+        Scenario::default(),
+        parse("[controller]\nkind = \"computed_torque\"\n").unwrap(),
+        parse(
+            "[controller]\nkind = \"pid\"\n[trajectory]\nkind = \"circle\"\n\
+             centre = [0.0, 0.0, 0.09]\nradius = 0.01\nperiod = 2.0\nturns = 1.0\n",
+        )
+        .unwrap(),
+    ];
+    let mut checked = 0;
+    for base in &bases {
+        let resolved = base.resolved_table().unwrap();
+        let mut keys = Vec::new();
+        leaves(&resolved, "", &mut keys);
+        for (path, value) in keys {
+            if path.ends_with("kind") || path == "name" {
+                continue;
+            }
+            let new = nudged(&value);
+            let mut edited = resolved.clone();
+            spw::scenario::set_path(&mut edited, &path, new.clone()).unwrap();
+            let reference = Scenario::from_table(&edited, Path::new("."));
+            let mut typed = base.clone();
+            let result = typed.set(&path, new.clone());
+            match (reference, result) {
+                (Ok(r), Ok(())) => {
+                    assert_eq!(
+                        typed.to_toml_string().unwrap(),
+                        r.to_toml_string().unwrap(),
+                        "{path} = {new}"
+                    );
+                    checked += 1;
+                }
+                (Err(_), Err(_)) => assert_eq!(
+                    typed.to_toml_string().unwrap(),
+                    base.to_toml_string().unwrap(),
+                    "{path}: changed after an error"
+                ),
+                (r, t) => panic!("{path} = {new}: reference {:?}, typed {t:?}", r.err()),
+            }
+        }
+    }
+    assert!(checked > 60, "only {checked} keys checked");
+}
+
+#[test]
+fn a_typed_set_names_the_key_and_changes_nothing_when_refused() {
+    let mut s = Scenario::default();
+    let before = s.to_toml_string().unwrap();
+    let e = s
+        .set("sim.control_rate", (-5.0).into())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sim.control_rate"), "{e}");
+    let e = s.set("controller.kpp", 1.0.into()).unwrap_err().to_string();
+    assert!(
+        e.starts_with("controller.kpp: unknown key (the keys here are kp, kd"),
+        "{e}"
+    );
+    let e = s.set("controller.kp0", 1.0.into()).unwrap_err().to_string();
+    assert!(e.contains("`kp0` is now `kp`"), "{e}");
+    let e = s
+        .set("sim.control_rate", "fast".into())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "sim.control_rate: expected a number of control steps per second, got the string \"fast\""
+    );
+    let e = s
+        .set("mechanis.base_radius", 0.02.into())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("unknown section `mechanis`"), "{e}");
+    let e = s.set("sim", 1.into()).unwrap_err().to_string();
+    assert!(e.contains("is not a key path"), "{e}");
+    assert_eq!(s.to_toml_string().unwrap(), before);
+    // A new kind starts from that kind's defaults.
+    s.set("controller.kind", "pid".into()).unwrap();
+    assert_eq!(s.controller.kind(), "pid");
+    assert!(s.set("controller.kind", "pdd".into()).is_err());
+}
