@@ -6,7 +6,6 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use spw::error::IoContext as _;
 use spw::report::output::check_destination;
 use spw::study::summary::Summary;
 use spw::study::tune::Evaluation;
@@ -121,17 +120,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         bar.set_length(todo as u64);
         bar.reset_eta();
     };
-    let keep_logs = matches!(subset, Subset::Runs(_));
     let figures = !a.no_figures;
-    let on_run = |p: &spw::study::PlannedRun,
-                  out: &spw::scenario::RunOutput,
-                  partial: &Path|
-     -> spw::Result<()> {
-        if keep_logs {
-            let dir = partial.join(format!("run-{}", p.id.run));
-            std::fs::create_dir_all(&dir).io("creating folder", &dir)?;
-            spw::report::run::write_run_files(&dir, &p.scenario, out, figures)?;
-        }
+    let on_run = |_: &spw::study::PlannedRun, _: &spw::scenario::RunOutput, _: &Path| {
         bar.inc(1);
         Ok(())
     };

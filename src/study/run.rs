@@ -326,7 +326,8 @@ pub struct SweepOptions<'a> {
     pub figures: bool,
     /// Called once the runs to do are known, with (already done, to do).
     pub started: Option<&'a (dyn Fn(usize, usize) + Sync)>,
-    /// Called after each run is journaled, with its plan, output and the
+    /// Called after each run is journaled (and, for [`Subset::Runs`], its
+    /// full log written into `run-<k>/`), with its plan, output and the
     /// partial folder; a folder `run-*` it makes there moves into the output.
     /// An error stops the study (its journal is kept).
     pub on_run: Option<OnRun<'a>>,
@@ -556,6 +557,13 @@ pub fn sweep(study: &Study, target: &Path, o: &SweepOptions) -> Result<SweepResu
             .expect("no panic holds the lock")
             .write_all(line.as_bytes())
             .io("appending to", &journal_path)?;
+        // Chosen runs (`--runs`) are the ones a user looks into: each keeps
+        // its full log, in `run-<k>/` of the output.
+        if matches!(o.subset, Subset::Runs(_)) {
+            let dir = partial.join(format!("run-{}", p.id.run));
+            std::fs::create_dir_all(&dir).io("creating folder", &dir)?;
+            crate::report::run::write_run_files(&dir, &p.scenario, out, o.figures)?;
+        }
         if let Some(f) = o.on_run {
             f(p, out, &partial)?;
         }
