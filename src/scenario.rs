@@ -228,7 +228,7 @@ fn describe(v: &Value) -> String {
     excerpt(&text)
 }
 
-/// `text` cut to [`EXCERPT`] characters (marked with an ellipsis).
+/// `text` cut to a short excerpt (`EXCERPT` characters, marked with an ellipsis).
 pub fn excerpt(text: &str) -> String {
     if text.chars().count() <= EXCERPT {
         return text.to_string();

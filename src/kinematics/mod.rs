@@ -15,7 +15,9 @@ pub use differential::KinematicsData;
 pub use forward::{Pose, forward_kinematics, platform_rotation, spherical_joints};
 pub use inverse::{inverse_kinematics, leg_angle};
 pub use motion::Motion;
-pub use singularity::{SingularityLimits, SingularityMeasures, singularity_measures};
+pub use singularity::{
+    SingularityLimits, SingularityMeasures, WARN_SINGULARITY, singularity_measures,
+};
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

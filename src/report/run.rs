@@ -242,6 +242,57 @@ pub fn write_run_files(
     Ok(())
 }
 
+fn fmt_opt(v: Option<f64>, scale: f64, unit: &str) -> String {
+    v.map_or("never".to_string(), |x| format!("{:.4} {unit}", x * scale))
+}
+
+/// The one-screen summary of a run that `spw simulate` and `spw compare`
+/// print: the controller, the time taken, the task and joint errors, the
+/// settling, the torque, and why the run stopped if it did.
+pub fn summary_text(scenario: &Scenario, out: &RunOutput) -> String {
+    let mut s = String::new();
+    let m = &out.metrics;
+    let controller = &out.controller;
+    let _ = writeln!(s, "scenario {} — controller {controller}", scenario.name);
+    let _ = writeln!(
+        s,
+        "  simulated {:.3} s in {:.3} s wall clock ({} control steps, {} plant steps)",
+        m.simulated_time,
+        m.run_time_s,
+        out.result.rows.len(),
+        out.result.integrator_steps
+    );
+    let _ = writeln!(
+        s,
+        "  task error:  RMS {:.4} mm, max {:.4} mm, final {:.4} mm",
+        m.rms_task_error * 1e3,
+        m.max_task_error * 1e3,
+        m.final_task_error * 1e3
+    );
+    let _ = writeln!(
+        s,
+        "  joint error: RMS {:.4} deg, max {:.4} deg",
+        m.rms_joint_error.to_degrees(),
+        m.max_joint_error.to_degrees()
+    );
+    let _ = writeln!(
+        s,
+        "  settling (task error within {:.3} mm): {}; after it RMS {}",
+        m.settling_band * 1e3,
+        fmt_opt(m.settling_time, 1.0, "s"),
+        fmt_opt(m.settled_rms_task_error, 1e3, "mm")
+    );
+    let _ = writeln!(
+        s,
+        "  peak torque {:.4} N m, control energy {:.6} N^2 m^2 s, saturated steps {}",
+        m.peak_torque, m.control_energy, m.saturated_steps
+    );
+    if let Outcome::Stopped { message, .. } = &out.result.outcome {
+        let _ = writeln!(s, "  STOPPED: {message}");
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -300,54 +351,4 @@ mod tests {
             same_as_display(k / 2f64.powi(rng.random_range(0..60)));
         }
     }
-}
-fn fmt_opt(v: Option<f64>, scale: f64, unit: &str) -> String {
-    v.map_or("never".to_string(), |x| format!("{:.4} {unit}", x * scale))
-}
-
-/// The one-screen summary of a run that `spw simulate` and `spw compare`
-/// print: the controller, the time taken, the task and joint errors, the
-/// settling, the torque, and why the run stopped if it did.
-pub fn summary_text(scenario: &Scenario, out: &RunOutput) -> String {
-    let mut s = String::new();
-    let m = &out.metrics;
-    let controller = &out.controller;
-    let _ = writeln!(s, "scenario {} — controller {controller}", scenario.name);
-    let _ = writeln!(
-        s,
-        "  simulated {:.3} s in {:.3} s wall clock ({} control steps, {} plant steps)",
-        m.simulated_time,
-        m.run_time_s,
-        out.result.rows.len(),
-        out.result.integrator_steps
-    );
-    let _ = writeln!(
-        s,
-        "  task error:  RMS {:.4} mm, max {:.4} mm, final {:.4} mm",
-        m.rms_task_error * 1e3,
-        m.max_task_error * 1e3,
-        m.final_task_error * 1e3
-    );
-    let _ = writeln!(
-        s,
-        "  joint error: RMS {:.4} deg, max {:.4} deg",
-        m.rms_joint_error.to_degrees(),
-        m.max_joint_error.to_degrees()
-    );
-    let _ = writeln!(
-        s,
-        "  settling (task error within {:.3} mm): {}; after it RMS {}",
-        m.settling_band * 1e3,
-        fmt_opt(m.settling_time, 1.0, "s"),
-        fmt_opt(m.settled_rms_task_error, 1e3, "mm")
-    );
-    let _ = writeln!(
-        s,
-        "  peak torque {:.4} N m, control energy {:.6} N^2 m^2 s, saturated steps {}",
-        m.peak_torque, m.control_energy, m.saturated_steps
-    );
-    if let Outcome::Stopped { message, .. } = &out.result.outcome {
-        let _ = writeln!(s, "  STOPPED: {message}");
-    }
-    s
 }
