@@ -10,13 +10,17 @@
   const COLOURS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"];
   const CONFIG = { displaylogo: false, scrollZoom: true, responsive: true };
   const FONT = { family: "DejaVu Sans, Verdana, sans-serif", size: 12 };
+  const DASH = ["solid", "dash", "dot", "dashdot"];
 
-  function f32(b64) {
+  function bytes(b64) {
     const bin = atob(b64);
-    const bytes = new Uint8Array(bin.length);
-    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
-    return new Float32Array(bytes.buffer);
+    const out = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) out[i] = bin.charCodeAt(i);
+    return out.buffer;
   }
+  const f32 = (b64) => new Float32Array(bytes(b64));
+  const f64 = (b64) => new Float64Array(bytes(b64));
+  const u16 = (b64) => new Uint16Array(bytes(b64));
 
   function el(tag, attrs, children) {
     const e = document.createElement(tag);
@@ -72,6 +76,7 @@
         frames: f32(r.frames),
         ref: f32(r.ref_path),
         traceT: f32(r.trace_t),
+        fuzzy: r.fuzzy,
       };
     });
     app.appendChild(summaryTable(runs));
@@ -226,10 +231,12 @@
       Plotly.restyle(view, upd, idx);
     }
 
+    const fuzzyUpdates = [];
     function cursorUpdate() {
       for (const d of plotDivs) {
         if (d.layout) Plotly.relayout(d, { "shapes[0].x0": current, "shapes[0].x1": current });
       }
+      for (const f of fuzzyUpdates) f(current);
     }
 
     let lastCursor = 0;
@@ -310,12 +317,34 @@
       }
       Plotly.newPlot(div, data, layout, CONFIG).then(() => {
         plotDivs.push(div);
-        if (i + 1 === specs.length) document.body.setAttribute("data-plots-ready", "1");
+        if (i + 1 === specs.length) {
+          document.body.setAttribute("data-plots-ready", "1");
+          setTimeout(drawFuzzy, 0);
+        }
         setTimeout(() => drawPlot(i + 1), 0);
       });
     };
     setTimeout(() => drawPlot(0), 0);
-    if (DATA.fuzzy) fuzzyViews(DATA.fuzzy, runs, () => current);
+
+    // The rule viewer and control surfaces of each fuzzy run, after the plots.
+    const fuzzyRuns = runs.map((r, i) => [r, i]).filter(([r]) => r.fuzzy);
+    function drawFuzzy() {
+      const jobs = [];
+      for (const [r, i] of fuzzyRuns) {
+        const section = el("div", {});
+        app.appendChild(section);
+        jobs.push(...fuzzyView(r, i, section, runs.length > 1, fuzzyUpdates));
+      }
+      const next = (k) => {
+        if (k >= jobs.length) {
+          for (const f of fuzzyUpdates) f(current);
+          document.body.setAttribute("data-fuzzy-ready", "1");
+          return;
+        }
+        jobs[k]().then(() => setTimeout(() => next(k + 1), 0));
+      };
+      next(0);
+    }
   }
 
   function summaryTable(runs) {
@@ -332,7 +361,195 @@
     return el("div", { class: "panel" }, [t]);
   }
 
-  function fuzzyViews() {}
+  // ------------------------------------------------------------- fuzzy
+
+  // MATLAB's Rule Viewer at the scrubbed time and the control surfaces, for
+  // one fuzzy run: spw computed every number at evenly spread logged samples
+  // (docs/report.md); the viewer shows the sample nearest the scrubbed time.
+  // Returns the drawing jobs; pushes its update function into `updates`.
+  function fuzzyView(run, ri, section, several, updates) {
+    const F = run.fuzzy;
+    const times = F.t_text.split(";");
+    const tnum = times.map(Number);
+    const R = F.n_rules, NI = F.inputs.length, NO = F.outputs.length;
+    const inp = f64(F.frame_inputs), fir = f64(F.frame_firing);
+    const out = f64(F.frame_outputs), gains = f64(F.frame_gains);
+    const sets = F.frame_sets ? u16(F.frame_sets) : new Uint16Array(0);
+    const outX = F.outputs.map((o) => f32(o.x));
+    const NP = outX[0].length;
+    const hasSets = sets.length === F.frames * 3 * NO * NP;
+    const JOINTS = [0, 1, 2];
+    const who = several ? " (" + run.label + ")" : "";
+    section.appendChild(el("h2", {
+      text: "Rule viewer of '" + F.system + "'" + who + ": " + R + " rules, " + F.kind + ", " +
+        F.defuzzification + " defuzzification (" + F.resolution + ")",
+    }));
+    section.appendChild(el("p", {
+      text: "At the logged sample nearest the scrubbed time (" + F.frames + " samples spread over the run): " +
+        "per joint the inputs E = k_e e and EC = k_ec de (clamped to the universe), every rule's firing " +
+        "strength, the aggregated output sets and the crisp outputs, which set the logged gains " +
+        "K_P = K_P0 + g_p dKp and K_D = K_D0 + g_d dKd.",
+    }));
+    const state = el("div", { class: "state", id: "rules-" + ri, "data-rule-run": run.name });
+    const table = el("table", {});
+    const head = ["joint"].concat(F.inputs.map((v) => v.name), F.outputs.map((v) => v.name), ["K_P (logged)", "K_D (logged)"]);
+    table.appendChild(el("tr", {}, head.map((h) => el("th", { text: h }))));
+    const cells = JOINTS.map((j) => {
+      const row = head.map((_, c) => el("td", { text: c === 0 ? "joint " + (j + 1) : "" }));
+      table.appendChild(el("tr", {}, row));
+      return row;
+    });
+    section.appendChild(el("div", { class: "panel" }, [state, table]));
+    const grid = el("div", { class: "plots" });
+    section.appendChild(grid);
+    const divs = [];
+    const mk = (id, height) => {
+      const d = el("div", { class: "plot", id: id, style: "height: " + height + "px" });
+      grid.appendChild(el("div", { class: "panel" }, [d]));
+      divs.push(d);
+      return d;
+    };
+    const base = { font: FONT, margin: { l: 70, r: 20, t: 40, b: 95 } };
+    const jobs = [];
+    const rgba = (hex, a) => "rgba(" + [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16)).join(",") + "," + a + ")";
+
+    // Firing strengths: one row of cells per joint, one column per rule.
+    const firingDiv = mk("rules-firing-" + ri, 260);
+    const ruleNo = Array.from({ length: R }, (_, k) => k + 1);
+    jobs.push(() => Plotly.newPlot(firingDiv, JOINTS.map((j) => ({
+      type: "scatter", mode: "markers", name: "joint " + (j + 1), x: ruleNo, y: ruleNo.map(() => "joint " + (j + 1)),
+      customdata: F.rules, showlegend: false,
+      marker: { symbol: "square", size: Math.max(4, Math.min(14, 560 / R)), color: new Array(R).fill(0), cmin: 0, cmax: 1,
+        colorscale: "Viridis", showscale: j === 0, colorbar: { title: { text: "firing" }, len: 0.9 } },
+      hovertemplate: "rule %{x}: %{customdata}<br>joint " + (j + 1) + ": firing %{marker.color:.6g}<extra></extra>",
+    })), Object.assign({}, base, {
+      title: { text: "firing strength of each rule, per joint", font: { size: 14 } },
+      xaxis: { title: { text: "rule" }, range: [0.5, R + 0.5] },
+      yaxis: { type: "category", autorange: "reversed" },
+    }), CONFIG));
+
+    // Inputs: the terms and each joint's value.
+    const inputDivs = F.inputs.map((v, a) => {
+      const d = mk("rules-input-" + ri + "-" + a, 300);
+      const x = f32(v.x);
+      const terms = v.terms.map((t) => ({
+        type: "scatter", mode: "lines", name: t.name, x: x, y: f32(t.y), line: { color: "#999", width: 1.2 },
+        hovertemplate: t.name + ": %{y:.4f}<extra></extra>", legendgroup: "terms", showlegend: false,
+      }));
+      const marks = JOINTS.map((j) => ({
+        type: "scatter", mode: "lines", name: "joint " + (j + 1), x: [0, 0], y: [0, 1],
+        line: { color: COLOURS[j], width: 2.5, dash: DASH[j] }, hovertemplate: v.name + " = %{x:.6g}<extra>joint " + (j + 1) + "</extra>",
+      }));
+      jobs.push(() => Plotly.newPlot(d, terms.concat(marks), Object.assign({}, base, {
+        title: { text: "input " + (a + 1) + " '" + v.name + "': its terms and each joint's value", font: { size: 14 } },
+        xaxis: { title: { text: v.name + " (scaled, universe [" + v.range.join(", ") + "])" }, range: v.range },
+        yaxis: { title: { text: "degree of membership" }, range: [0, 1.12] },
+        legend: { orientation: "h", y: -0.3 },
+        annotations: v.terms.map((t, k) => {
+          const y = f32(t.y);
+          let best = 0;
+          for (let i = 1; i < y.length; i++) if (y[i] > y[best]) best = i;
+          return { x: x[best], y: 1.08, text: t.name, showarrow: false, font: { size: 10, color: "#666" } };
+        }),
+      }), CONFIG));
+      return { div: d, first: terms.length };
+    });
+
+    // Outputs: each joint's aggregated set and crisp value.
+    const outputDivs = F.outputs.map((v, o) => {
+      const d = mk("rules-output-" + ri + "-" + o, 300);
+      const x = outX[o];
+      const areas = JOINTS.map((j) => ({
+        type: "scatter", mode: "lines", name: "joint " + (j + 1) + " aggregate", x: x, y: new Array(NP).fill(0),
+        fill: "tozeroy", fillcolor: rgba(COLOURS[j], 0.18), line: { color: COLOURS[j], width: 1.5, dash: DASH[j] },
+        hovertemplate: "%{y:.4f}<extra>joint " + (j + 1) + "</extra>", visible: hasSets ? true : "legendonly",
+      }));
+      const marks = JOINTS.map((j) => ({
+        type: "scatter", mode: "lines", name: "joint " + (j + 1) + " " + v.name, x: [0, 0], y: [0, 1],
+        line: { color: COLOURS[j], width: 2.5, dash: DASH[j] }, hovertemplate: v.name + " = %{x:.6g}<extra>joint " + (j + 1) + "</extra>",
+      }));
+      jobs.push(() => Plotly.newPlot(d, areas.concat(marks), Object.assign({}, base, {
+        title: { text: "output " + (o + 1) + " '" + v.name + "': aggregated set and crisp value (" + F.defuzzification + ")", font: { size: 14 } },
+        xaxis: { title: { text: v.name + " (universe [" + v.range.join(", ") + "])" }, range: v.range },
+        yaxis: { title: { text: "degree of membership" }, range: [0, 1.12] },
+        legend: { orientation: "h", y: -0.3 },
+      }), CONFIG));
+      return d;
+    });
+
+    // Control surfaces in 3D, each joint's operating point on them.
+    const surfaceDivs = F.surfaces.map((s, o) => {
+      const d = mk("surface-" + ri + "-" + o, 460);
+      const z = f32(s.z), nx = s.x.length, zs = [];
+      for (let j = 0; j < s.y.length; j++) zs.push(Array.from(z.subarray(j * nx, (j + 1) * nx)));
+      const v = F.outputs[o], a = F.inputs[0].name, b = F.inputs[1].name;
+      jobs.push(() => Plotly.newPlot(d, [
+        { type: "surface", name: v.name, x: s.x, y: s.y, z: zs, colorscale: "Viridis", opacity: 0.9,
+          colorbar: { title: { text: v.name }, len: 0.8 },
+          hovertemplate: a + " %{x:.3g}, " + b + " %{y:.3g}: " + v.name + " %{z:.4g}<extra></extra>" },
+        { type: "scatter3d", mode: "markers", name: "joints now", x: [0, 0, 0], y: [0, 0, 0], z: [0, 0, 0],
+          marker: { size: 6, color: JOINTS.map((j) => COLOURS[j]), line: { color: "#000", width: 1 } },
+          text: JOINTS.map((j) => "joint " + (j + 1)), hovertemplate: "%{text}: " + a + " %{x:.4g}, " + b + " %{y:.4g}, " + v.name + " %{z:.5g}<extra></extra>" },
+      ], {
+        font: FONT, margin: { l: 0, r: 0, t: 40, b: 0 }, showlegend: false,
+        title: { text: "control surface " + v.name + "(" + a + ", " + b + "); dots: the joints now", font: { size: 14 } },
+        scene: { aspectmode: "cube", xaxis: { title: { text: a } }, yaxis: { title: { text: b } }, zaxis: { title: { text: v.name } },
+          camera: { eye: { x: -1.6, y: -1.6, z: 1.1 } } },
+      }, CONFIG));
+      return d;
+    });
+
+    function nearestFrame(t) {
+      let lo = 0, hi = tnum.length - 1;
+      if (t <= tnum[0]) return 0;
+      if (t >= tnum[hi]) return hi;
+      while (hi - lo > 1) {
+        const mid = (lo + hi) >> 1;
+        if (tnum[mid] <= t) lo = mid; else hi = mid;
+      }
+      return t - tnum[lo] <= tnum[hi] - t ? lo : hi;
+    }
+
+    let shown = -1;
+    function update(t) {
+      const k = nearestFrame(t);
+      if (k === shown) return;
+      if (!divs.every((d) => d.layout)) return; // not drawn yet
+      shown = k;
+      const at = (arr, n, j) => Array.from(arr.subarray((3 * k + j) * n, (3 * k + j + 1) * n));
+      const X = JOINTS.map((j) => at(inp, NI, j)), W = JOINTS.map((j) => at(fir, R, j));
+      const Y = JOINTS.map((j) => at(out, NO, j)), G = JOINTS.map((j) => at(gains, 2, j));
+      state.setAttribute("data-time", times[k]);
+      state.setAttribute("data-rule-inputs", X.map((x) => x.map(String).join(" ")).join(";"));
+      state.setAttribute("data-rule-firing", W.map((w) => w.map(String).join(" ")).join(";"));
+      state.setAttribute("data-rule-outputs", Y.map((y) => y.map(String).join(" ")).join(";"));
+      state.textContent = "rule viewer at t = " + times[k] + " s";
+      JOINTS.forEach((j) => {
+        const vals = [].concat(X[j], Y[j], G[j]);
+        vals.forEach((v, c) => { cells[j][c + 1].textContent = Number.isFinite(v) ? v.toPrecision(6) : "-"; });
+      });
+      Plotly.restyle(firingDiv, { "marker.color": W }, JOINTS);
+      inputDivs.forEach(({ div, first }, a) => {
+        Plotly.restyle(div, { x: JOINTS.map((j) => [X[j][a], X[j][a]]) }, JOINTS.map((j) => first + j));
+      });
+      outputDivs.forEach((d, o) => {
+        const upd = { x: JOINTS.map((j) => [Y[j][o], Y[j][o]]) };
+        Plotly.restyle(d, upd, JOINTS.map((j) => 3 + j));
+        if (hasSets) {
+          const ys = JOINTS.map((j) => {
+            const off = ((3 * k + j) * NO + o) * NP;
+            return Array.from(sets.subarray(off, off + NP), (q) => q / 65535);
+          });
+          Plotly.restyle(d, { y: ys }, JOINTS);
+        }
+      });
+      surfaceDivs.forEach((d, o) => {
+        Plotly.restyle(d, { x: [X.map((x) => x[0])], y: [X.map((x) => x[1])], z: [Y.map((y) => y[o])] }, [1]);
+      });
+    }
+    updates.push(update);
+    return jobs;
+  }
 
   // ------------------------------------------------------------- sweep
 

@@ -341,6 +341,11 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
     // The 3D view of the same grid, sampled again rather than held.
     let page = spw::report::html::workspace_page(&mech, grid.samples(&mech), n)?;
     spw::report::html::write_page(&a.out.with_extension("html"), &page)?;
+    // The static figures (from above and from the side), sampled once more.
+    let dir = a.out.parent().unwrap_or(std::path::Path::new("."));
+    let stem = a.out.file_stem().and_then(|s| s.to_str()).unwrap_or("workspace");
+    let figures =
+        spw::report::workspace::save_workspace_figures(&grid, grid.samples(&mech), dir, stem)?;
 
     let h = grid.spacing();
     let cell = h.x * h.y * h.z;
@@ -391,6 +396,10 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
         summary.nearest_bad * 1e3
     )?;
     writeln!(out, "wrote {}", a.out.display())?;
+    writeln!(out, "wrote {}", a.out.with_extension("html").display())?;
+    for f in &figures {
+        writeln!(out, "wrote {}", f.display())?;
+    }
     emit(&out)
 }
 

@@ -25,6 +25,7 @@ use crate::error::{Context, IoContext as _, Result, ensure};
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
+use super::fuzzy::{FuzzyTuning, MAX_RULE_FRAMES, fuzzy_json};
 use super::output::atomic_write;
 use super::run::summary_json;
 use crate::control::PdGains;
@@ -35,8 +36,15 @@ use crate::scenario::{RunOutput, Scenario};
 use crate::sim::LogRow;
 use crate::trajectory::{PaperTrajectory, TaskTrajectory};
 
-/// plotly.js, minified, as published on npm (`plotly.js-dist-min`).
-const PLOTLY_JS: &str = include_str!("../../assets/js/plotly-3.7.0.min.js");
+/// plotly.js's gl3d bundle, minified, as published on npm
+/// (`plotly.js-gl3d-dist-min`): `scatter`, `scatter3d`, `mesh3d`, `surface`
+/// and the other 3D traces, what the pages of runs and of the workspace draw.
+/// A third of the full bundle's 4.9 MB: the browser parses it three times
+/// faster, which is most of the page's start-up time (docs/report.md).
+const PLOTLY_GL3D_JS: &str = include_str!("../../assets/js/plotly-gl3d-3.7.0.min.js");
+/// plotly.js's cartesian bundle (`plotly.js-cartesian-dist-min`): `box`,
+/// `heatmap`, `scatter` and the other 2D traces, what a sweep's page draws.
+const PLOTLY_CARTESIAN_JS: &str = include_str!("../../assets/js/plotly-cartesian-3.7.0.min.js");
 /// The page's own script: builds the views from the embedded data.
 const PAGE_JS: &str = include_str!("../../assets/js/spw-report.js");
 
@@ -60,11 +68,14 @@ pub struct RunView<'a> {
     pub summary: &'a Value,
     /// Units of `K_P` and `K_D`.
     pub gain_units: (&'a str, &'a str),
+    /// The fuzzy self-tuning system and scalings, for the rule viewer and
+    /// the control surfaces; `None` for another controller.
+    pub fuzzy: Option<&'a FuzzyTuning>,
 }
 
 /// Little-endian `f32` values in base64 (what the page decodes into a
 /// `Float32Array`).
-fn b64_f32(values: impl IntoIterator<Item = f64>) -> String {
+pub(crate) fn b64_f32(values: impl IntoIterator<Item = f64>) -> String {
     let mut bytes = Vec::new();
     for v in values {
         bytes.extend_from_slice(&(v as f32).to_le_bytes());
@@ -72,8 +83,18 @@ fn b64_f32(values: impl IntoIterator<Item = f64>) -> String {
     base64(&bytes)
 }
 
+/// Little-endian `f64` values in base64 (a `Float64Array`): numbers the page
+/// shows exactly, as the hooks a test compares.
+pub(crate) fn b64_f64(values: impl IntoIterator<Item = f64>) -> String {
+    let mut bytes = Vec::new();
+    for v in values {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    base64(&bytes)
+}
+
 /// Standard base64 with padding (RFC 4648).
-fn base64(bytes: &[u8]) -> String {
+pub(crate) fn base64(bytes: &[u8]) -> String {
     const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
@@ -193,6 +214,7 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
     // One stride for every run, so the runs' shown samples share their times.
     let longest = runs.iter().map(|r| r.rows.len()).max().unwrap_or(0);
     let per_run = (MAX_FRAMES * longest / total.max(1)).max(2);
+    let fuzzy_runs = runs.iter().filter(|r| r.fuzzy.is_some()).count();
     let mut run_json = Vec::new();
     let mut plots = vec![
         PlotSpec::new(
@@ -364,7 +386,13 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
             group: group.clone(),
         });
         let stopped = r.summary.get("failure").filter(|f| !f.is_null()).cloned();
+        let fuzzy = match r.fuzzy {
+            Some(tuning) => fuzzy_json(tuning, r.rows, (MAX_RULE_FRAMES / fuzzy_runs).max(2))
+                .with_context(|| format!("the rule viewer of run `{}`", r.name))?,
+            None => Value::Null,
+        };
         run_json.push(json!({
+            "fuzzy": fuzzy,
             "name": r.name,
             "label": r.label,
             "summary": r.summary,
@@ -396,17 +424,23 @@ pub fn runs_page(title: &str, runs: &[RunView]) -> Result<String> {
 }
 
 /// The HTML around the data (`kind` = runs, sweep or workspace): styles,
-/// plotly.js, the page script.
+/// plotly.js (the cartesian bundle for a sweep, the gl3d bundle otherwise),
+/// the page script.
 pub fn page(title: &str, data: &Value) -> String {
+    let plotly = if data.get("kind").and_then(Value::as_str) == Some("sweep") {
+        PLOTLY_CARTESIAN_JS
+    } else {
+        PLOTLY_GL3D_JS
+    };
     // `</` cannot end a script element from inside a JSON string when escaped.
     let data = data.to_string().replace("</", "<\\/");
-    let mut html = String::with_capacity(PLOTLY_JS.len() + data.len() + 16_384);
+    let mut html = String::with_capacity(plotly.len() + data.len() + 16_384);
     html.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     let _ = writeln!(html, "<title>{}</title>", escape(title));
     html.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
     html.push_str(STYLE);
     html.push_str("<script>\n");
-    html.push_str(PLOTLY_JS);
+    html.push_str(plotly);
     html.push_str("\n</script>\n</head>\n<body>\n");
     let _ = writeln!(html, "<header><h1>{}</h1></header>", escape(title));
     html.push_str("<main id=\"app\"></main>\n");
@@ -454,6 +488,7 @@ pub fn write_page(path: &Path, html: &str) -> Result<()> {
 pub fn simulate_page(scenario: &Scenario, out: &RunOutput) -> Result<String> {
     let mech = scenario.plant_mechanism()?;
     let summary = summary_json(&scenario.name, &out.controller, &out.result, &out.metrics);
+    let tuning = FuzzyTuning::of(scenario)?;
     let view = RunView {
         name: ".",
         label: &out.controller,
@@ -461,6 +496,7 @@ pub fn simulate_page(scenario: &Scenario, out: &RunOutput) -> Result<String> {
         rows: &out.result.rows,
         summary: &summary,
         gain_units: out.gain_units,
+        fuzzy: tuning.as_ref(),
     };
     runs_page(
         &format!("spw simulate: {}, {}", scenario.name, out.controller),
@@ -482,6 +518,10 @@ pub fn compare_page(
         .iter()
         .map(|(_, _, s, o)| summary_json(&s.name, &o.controller, &o.result, &o.metrics))
         .collect();
+    let tunings: Vec<Option<FuzzyTuning>> = runs
+        .iter()
+        .map(|(_, _, s, _)| FuzzyTuning::of(s))
+        .collect::<crate::Result<_>>()?;
     let views: Vec<RunView> = runs
         .iter()
         .enumerate()
@@ -492,6 +532,7 @@ pub fn compare_page(
             rows: &o.result.rows,
             summary: &summaries[i],
             gain_units: o.gain_units,
+            fuzzy: tunings[i].as_ref(),
         })
         .collect();
     runs_page(&format!("spw compare: {scenario_name}"), &views)
@@ -551,6 +592,7 @@ pub struct LoadedRun {
     pub rows: Vec<LogRow>,
     pub summary: Value,
     pub gain_units: (&'static str, &'static str),
+    pub fuzzy: Option<FuzzyTuning>,
 }
 
 impl LoadedRun {
@@ -571,7 +613,9 @@ impl LoadedRun {
             &std::fs::read_to_string(&summary_path).io("reading", &summary_path)?,
         )
         .with_context(|| format!("parsing {}", summary_path.display()))?;
+        let fuzzy = FuzzyTuning::of(&scenario)?;
         Ok(LoadedRun {
+            fuzzy,
             scenario,
             mechanism,
             rows,
@@ -597,6 +641,7 @@ impl LoadedRun {
             rows: &self.rows,
             summary: &self.summary,
             gain_units: self.gain_units,
+            fuzzy: self.fuzzy.as_ref(),
         }
     }
 }

@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod figures;
 pub mod font;
+pub mod fuzzy;
 pub mod html;
 pub mod metrics;
 pub mod model_error;
@@ -10,3 +11,4 @@ pub mod output;
 pub mod plot;
 pub mod run;
 pub mod surface;
+pub mod workspace;

@@ -166,3 +166,91 @@ def test_report_command_rebuilds_the_same_page(reports, tmp_path):
         (dst / "report.html").unlink()
         spw("report", dst)
         assert (dst / "report.html").read_bytes() == (src / "report.html").read_bytes(), kind
+
+
+def rule_state(page, sel):
+    return page.eval_on_selector(
+        sel,
+        "e => [e.dataset.ruleRun, e.dataset.time, e.dataset.ruleInputs, e.dataset.ruleFiring, e.dataset.ruleOutputs]",
+    )
+
+
+def numbers(text):
+    """'a b;c d;e f' -> [[a, b], [c, d], [e, f]] as floats."""
+    return [[float(v) for v in part.split()] for part in text.split(";")]
+
+
+def check_rule_viewer(page, sel, run_dir, times, plot_run):
+    """At each scrubbed time the rule viewer of `sel` shows, for the logged
+    sample nearest that time, per joint: the inputs E, EC the controller
+    formed from the logged errors, and every rule's firing strength, the
+    crisp outputs and the aggregated sets as `spw fuzzy rules` computes them
+    at those inputs; and the crisp outputs reproduce the logged gains."""
+    import tomllib
+
+    c = tomllib.loads((run_dir / "scenario.toml").read_text())["controller"]
+    rows = rows_by_time(run_dir)
+    step = float(rows["0.001"]["t"])  # the logging period
+    for t in times:
+        set_time(page, t)
+        name, t_text, inputs, firing, outputs = rule_state(page, sel)
+        assert name == run_dir.name or (name == "." and run_dir.name == "simulate"), name
+        row = rows[t_text]  # exactly a logged time
+        # The shown sample is the nearest of 500 spread over 5,001 samples.
+        assert abs(float(t_text) - t) <= 6 * step, (t, t_text)
+        inputs, firing, outputs = numbers(inputs), numbers(firing), numbers(outputs)
+        for j in range(3):
+            e = float(row[f"q_ref_{j + 1}"]) - float(row[f"q_meas_{j + 1}"])
+            de = float(row[f"dq_ref_{j + 1}"]) - float(row[f"dq_meas_{j + 1}"])
+            E = min(max(c["k_e"][j] * e, -3.0), 3.0)
+            EC = min(max(c["k_ec"][j] * de, -3.0), 3.0)
+            assert inputs[j] == [E, EC], (t_text, j, inputs[j], E, EC)
+            view = json.loads(spw("fuzzy", "rules", "default", "--samples", c["samples"], "--json", "--", repr(E), repr(EC)))
+            assert firing[j] == [r["firing"] for r in view["rules"]], (t_text, j)
+            assert outputs[j] == [o["value"] for o in view["outputs"]], (t_text, j)
+            dkp, dkd = outputs[j]
+            assert float(row[f"kp_{j + 1}"]) == c["kp"][j] + c["g_p"][j] * dkp, (t_text, j)
+            assert float(row[f"kd_{j + 1}"]) == c["kd"][j] + c["g_d"][j] * dkd, (t_text, j)
+            for o, out in enumerate(view["outputs"]):
+                trace = page.evaluate(f"document.getElementById('rules-output-{plot_run}-{o}').data[{j}]")
+                assert np.allclose(trace["x"], out["x"], rtol=0, atol=1e-6), (t_text, j, o)
+                # Drawn to 1/65535 (16 bits per degree of membership).
+                assert np.abs(np.array(trace["y"]) - np.array(out["aggregate"])).max() <= 1e-5, (t_text, j, o)
+        drawn = page.evaluate(f"document.getElementById('rules-firing-{plot_run}').data.map(d => Array.from(d.marker.color))")
+        assert drawn == firing
+
+
+def test_rule_viewer_shows_the_librarys_rule_firing_at_the_logged_inputs(reports, open_report):
+    o = open_report(reports["simulate"])
+    page = o.page
+    page.wait_for_selector("body[data-fuzzy-ready='1']", timeout=30_000)
+    ids = page.eval_on_selector_all(".js-plotly-plot", "els => els.map(e => e.id)")
+    for i in ["rules-firing-0", "rules-input-0-0", "rules-input-0-1", "rules-output-0-0",
+              "rules-output-0-1", "surface-0-0", "surface-0-1"]:
+        assert i in ids, (i, ids)
+    check_rule_viewer(page, "#rules-0", OUT / "simulate", [0.0, 0.0123, 0.2, 1.5, 4.2, 5.0], 0)
+    # The surfaces are the system's: a few grid points against `spw fuzzy eval`,
+    # and each joint's dot lies at its inputs and outputs.
+    for o in (0, 1):
+        s = page.evaluate(f"document.getElementById('surface-0-{o}').data[0]")
+        assert s["type"] == "surface" and len(s["x"]) == len(s["y"]) == 41
+        for i, j in [(0, 0), (20, 20), (7, 33), (40, 12)]:
+            out = json.loads(spw("fuzzy", "eval", "default", "--json", "--", repr(s["x"][i]), repr(s["y"][j])))["values"]
+            assert s["z"][j][i] == pytest.approx(out[o], rel=1e-6, abs=1e-7), (o, i, j)
+        dots = page.evaluate(f"document.getElementById('surface-0-{o}').data[1]")
+        _, _, inputs, _, outputs = rule_state(page, "#rules-0")
+        assert dots["x"] == [x[0] for x in numbers(inputs)]
+        assert dots["y"] == [x[1] for x in numbers(inputs)]
+        assert dots["z"] == [y[o] for y in numbers(outputs)]
+    assert_clean(o)
+
+
+def test_compare_shows_the_rule_viewer_of_its_fuzzy_run(reports, open_report):
+    o = open_report(reports["compare"])
+    page = o.page
+    page.wait_for_selector("body[data-fuzzy-ready='1']", timeout=30_000)
+    viewers = page.eval_on_selector_all("[data-rule-run]", "els => els.map(e => [e.id, e.dataset.ruleRun])")
+    assert [v[1] for v in viewers] == ["fuzzy_ct_pd"], viewers
+    index = viewers[0][0].removeprefix("rules-")
+    check_rule_viewer(page, "#" + viewers[0][0], OUT / "compare" / "fuzzy_ct_pd", [0.3, 2.0], index)
+    assert_clean(o)

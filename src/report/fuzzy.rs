@@ -1,0 +1,286 @@
+//! The fuzzy self-tuning controller in `report.html`: MATLAB's Rule Viewer
+//! at the scrubbed time (each rule's firing strength for each joint, the
+//! aggregated output sets, the crisp outputs) and the control surfaces in
+//! 3D, as data for the page's script.
+//!
+//! Everything is computed here by the library's engine at the inputs the
+//! controller saw at each shown logged sample: per joint `i`,
+//! `E_i = k_e,i (q_ref,i - q_meas,i)` and `EC_i = k_ec,i (dq_ref,i - dq_meas,i)`,
+//! clamped to the inputs' universes, exactly as
+//! [`FuzzyComputedTorque`](crate::control::FuzzyComputedTorque) forms them
+//! (so that the crisp outputs reproduce the logged gains
+//! `K_P = K_P0 + g_p dKp`, `K_D = K_D0 + g_d dKd`; a test checks it).
+//! The page only looks the numbers up.
+
+use serde_json::{Value, json};
+
+use super::html::{b64_f32, b64_f64, decimate};
+use crate::control::{ControllerConfig, FuzzyGains};
+use crate::error::{Context, Result, ensure};
+use crate::fuzzy::{
+    CompiledSystem, FisKind, FuzzySystem, Resolution, control_surface, membership_curves,
+};
+use crate::scenario::Scenario;
+use crate::sim::LogRow;
+
+/// Most Rule Viewer samples embedded over all runs of a page (the viewer
+/// shows the one nearest the scrubbed time): about 3 KB each for the
+/// default system, so 1.6 MB at most.
+pub const MAX_RULE_FRAMES: usize = 500;
+/// Grid points per input of a drawn control surface.
+pub const SURFACE_GRID: usize = 41;
+/// Points of each drawn input membership function.
+const CURVE_POINTS: usize = 201;
+/// Points of the aggregated set of an exact (continuous) system.
+const EXACT_SET_POINTS: usize = 201;
+
+/// The tuning system and scalings of a fuzzy self-tuning run.
+pub struct FuzzyTuning {
+    pub system: CompiledSystem,
+    pub gains: FuzzyGains,
+}
+
+impl FuzzyTuning {
+    /// The tuning of `scenario`'s controller, `None` when it is not the fuzzy
+    /// self-tuning computed torque.
+    pub fn of(scenario: &Scenario) -> Result<Option<FuzzyTuning>> {
+        let ControllerConfig::FuzzyComputedTorque(c) = &scenario.controller else {
+            return Ok(None);
+        };
+        let system = c
+            .compile_system(&scenario.base_dir)
+            .context("the fuzzy tuning system of the report's rule viewer")?;
+        Ok(Some(FuzzyTuning {
+            system,
+            gains: c.gains(),
+        }))
+    }
+
+    /// The fuzzy system's inputs `(E, EC)` of joint `joint` at a logged row:
+    /// what [`FuzzyComputedTorque`](crate::control::FuzzyComputedTorque)
+    /// evaluated at that step (measured angles and rates, clamped to the
+    /// universes).
+    pub fn inputs(&self, row: &LogRow, joint: usize) -> [f64; 2] {
+        let def = self.system.system();
+        let (e_range, ec_range) = (def.inputs[0].range, def.inputs[1].range);
+        let g = &self.gains;
+        let e = row.q_ref[joint] - row.q_measured[joint];
+        let de = row.qd_ref[joint] - row.qd_measured[joint];
+        [
+            (g.k_e[joint] * e).clamp(e_range[0], e_range[1]),
+            (g.k_ec[joint] * de).clamp(ec_range[0], ec_range[1]),
+        ]
+    }
+}
+
+/// Where each output's aggregated set is given: the defuzzification's
+/// sample points (MATLAB's 101 by default), 201 for an exact system.
+fn set_points(sys: &CompiledSystem) -> usize {
+    match sys.resolution() {
+        Resolution::Sampled(n) => n,
+        Resolution::Exact => EXACT_SET_POINTS,
+    }
+}
+
+/// Evenly spaced points across `range`, both ends included.
+fn grid(range: [f64; 2], n: usize) -> Vec<f64> {
+    let mut x = vec![0.0; n];
+    crate::fuzzy::linspace_into(range[0], range[1], &mut x);
+    x
+}
+
+/// Each output's aggregated set on `xs[o]` for the firing strengths
+/// `firing`, as [`crate::fuzzy::rule_view`] forms it (the implied set of
+/// every rule folded in rule order by the aggregation), on term tables
+/// `tables[o][k]` (term `k` of output `o` on `xs[o]`). Rules that do not
+/// fire are skipped: their implied set is zero for min and product
+/// implication, and zero leaves max, sum and probor aggregation unchanged.
+fn aggregate(
+    def: &FuzzySystem,
+    tables: &[Vec<Vec<f64>>],
+    firing: &[f64],
+    out: &mut [Vec<f64>],
+) {
+    for set in out.iter_mut() {
+        set.iter_mut().for_each(|a| *a = 0.0);
+    }
+    for (rule, &w) in def.rules.iter().zip(firing) {
+        if w == 0.0 {
+            continue;
+        }
+        for (o, set) in out.iter_mut().enumerate() {
+            let k = rule.consequent[o];
+            if k == 0 {
+                continue;
+            }
+            let table = &tables[o][k.unsigned_abs() as usize - 1];
+            for (a, &m) in set.iter_mut().zip(table) {
+                let m = if k < 0 { 1.0 - m } else { m };
+                *a = def.agg_method.apply(*a, def.imp_method.apply(w, m));
+            }
+        }
+    }
+}
+
+/// The page's data of the rule viewer and control surfaces of a run: the
+/// system (rule texts, input terms, surfaces) and, at `max_frames` evenly
+/// spread logged samples, per joint the inputs, every rule's firing
+/// strength, the crisp outputs, the logged gains and (Mamdani) the
+/// aggregated sets.
+pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> Result<Value> {
+    let sys = &tuning.system;
+    let def = sys.system();
+    ensure!(
+        def.inputs.len() == 2 && def.outputs.len() == 2,
+        "the rule viewer needs the self-tuning shape: 2 inputs, 2 outputs"
+    );
+    let mamdani = def.kind == FisKind::Mamdani;
+    let n = set_points(sys);
+    let xs: Vec<Vec<f64>> = def.outputs.iter().map(|v| grid(v.range, n)).collect();
+    // Term tables of each output on its points (Mamdani shapes only).
+    let tables: Vec<Vec<Vec<f64>>> = def
+        .outputs
+        .iter()
+        .zip(&xs)
+        .map(|(v, x)| {
+            v.terms
+                .iter()
+                .map(|t| match t.mf.shape() {
+                    Some(s) => x.iter().map(|&y| s.eval(y)).collect(),
+                    None => vec![0.0; x.len()],
+                })
+                .collect()
+        })
+        .collect();
+    let n_rules = def.rules.len();
+    let mut ws = sys.workspace();
+    let mut outputs = [0.0; 2];
+    let mut sets: Vec<Vec<f64>> = xs.iter().map(|x| vec![0.0; x.len()]).collect();
+    let (mut t_text, mut inputs, mut firing, mut crisp, mut gains) =
+        (String::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut set_bytes: Vec<u8> = Vec::new();
+    let mut count = 0;
+    for i in decimate(rows.len(), max_frames) {
+        let row = &rows[i];
+        let per_joint: Vec<[f64; 2]> = (0..3).map(|j| tuning.inputs(row, j)).collect();
+        // A stopped run's last sample may hold non-finite values: not shown.
+        if per_joint.iter().flatten().any(|v| !v.is_finite()) {
+            continue;
+        }
+        if count > 0 {
+            t_text.push(';');
+        }
+        t_text.push_str(&row.t.to_string());
+        count += 1;
+        for (j, x) in per_joint.iter().enumerate() {
+            sys.evaluate(x, &mut outputs, &mut ws)
+                .with_context(|| format!("the rule viewer at t = {} s, joint {}", row.t, j + 1))?;
+            let w = sys.firing_strengths(x)?;
+            inputs.extend_from_slice(x);
+            firing.extend_from_slice(&w);
+            crisp.extend_from_slice(&outputs);
+            let g = row.gains.map_or([f64::NAN; 2], |g| [g.kp[j], g.kd[j]]);
+            gains.extend_from_slice(&g);
+            if mamdani {
+                aggregate(def, &tables, &w, &mut sets);
+                for set in &sets {
+                    for &v in set {
+                        // Membership degrees in [0, 1] to 1/65535: far below a pixel.
+                        let q = (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
+                        set_bytes.extend_from_slice(&q.to_le_bytes());
+                    }
+                }
+            }
+        }
+    }
+    ensure!(count > 0, "no logged sample with finite fuzzy inputs");
+    let input_vars: Vec<Value> = def
+        .inputs
+        .iter()
+        .map(|v| {
+            let terms: Vec<Value> = membership_curves(v, CURVE_POINTS)
+                .into_iter()
+                .map(|(name, _, y)| json!({ "name": name, "y": b64_f32(y) }))
+                .collect();
+            json!({
+                "name": v.name, "range": v.range,
+                "x": b64_f32(grid(v.range, CURVE_POINTS)), "terms": terms,
+            })
+        })
+        .collect();
+    let mut surfaces = Vec::new();
+    let mut output_vars = Vec::new();
+    for (o, v) in def.outputs.iter().enumerate() {
+        let (sx, sy, z) = control_surface(sys, o, SURFACE_GRID)?;
+        surfaces.push(json!({ "x": sx, "y": sy, "z": b64_f32(z) }));
+        output_vars.push(json!({ "name": v.name, "range": v.range, "x": b64_f32(xs[o].clone()) }));
+    }
+    Ok(json!({
+        "system": def.name,
+        "kind": def.kind.matlab_name(),
+        "defuzzification": def.defuzz_method.matlab_name(),
+        "resolution": match sys.resolution() {
+            Resolution::Exact => "exact".to_string(),
+            Resolution::Sampled(n) => format!("sampled {n}"),
+        },
+        "rules": def.rules.iter().map(|r| def.rule_text(r)).collect::<Vec<_>>(),
+        "n_rules": n_rules,
+        "inputs": input_vars,
+        "outputs": output_vars,
+        "surfaces": surfaces,
+        "gains": {
+            "kp0": tuning.gains.kp0.as_slice(), "g_p": tuning.gains.g_p.as_slice(),
+            "kd0": tuning.gains.kd0.as_slice(), "g_d": tuning.gains.g_d.as_slice(),
+        },
+        "frames": count,
+        "t_text": t_text,
+        "frame_inputs": b64_f64(inputs),
+        "frame_firing": b64_f64(firing),
+        "frame_outputs": b64_f64(crisp),
+        "frame_gains": b64_f64(gains),
+        "frame_sets": super::html::base64(&set_bytes),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fuzzy::{AggMethod, ImpMethod, default_self_tuning, rule_view};
+
+    /// The page's aggregated sets are the library's Rule Viewer's, exactly,
+    /// for every implication and aggregation the engine has.
+    #[test]
+    fn aggregate_equals_the_rule_viewers() {
+        for imp in [ImpMethod::Min, ImpMethod::Prod] {
+            for agg in [AggMethod::Max, AggMethod::Sum, AggMethod::Probor] {
+                let mut def = default_self_tuning();
+                def.imp_method = imp;
+                def.agg_method = agg;
+                let sys = CompiledSystem::new(&def, Resolution::default()).unwrap();
+                let n = set_points(&sys);
+                let xs: Vec<Vec<f64>> = def.outputs.iter().map(|v| grid(v.range, n)).collect();
+                let tables: Vec<Vec<Vec<f64>>> = def
+                    .outputs
+                    .iter()
+                    .zip(&xs)
+                    .map(|(v, x)| {
+                        v.terms
+                            .iter()
+                            .map(|t| x.iter().map(|&y| t.mf.shape().unwrap().eval(y)).collect())
+                            .collect()
+                    })
+                    .collect();
+                for x in [[0.0, 0.0], [-0.5, 1.7], [2.9, -3.0], [-1.25, -0.4], [3.0, 3.0]] {
+                    let view = rule_view(&sys, &x, 0).unwrap();
+                    let w = sys.firing_strengths(&x).unwrap();
+                    let mut sets: Vec<Vec<f64>> = xs.iter().map(|x| vec![0.0; x.len()]).collect();
+                    aggregate(&def, &tables, &w, &mut sets);
+                    for (o, set) in sets.iter().enumerate() {
+                        assert_eq!(view.outputs[o].x, xs[o]);
+                        assert_eq!(*set, view.outputs[o].aggregate, "{imp:?} {agg:?} at {x:?}");
+                    }
+                }
+            }
+        }
+    }
+}
