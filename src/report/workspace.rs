@@ -29,12 +29,18 @@ pub fn save_workspace_figures(
     let mut side = vec![f64::INFINITY; nx * nz];
     let mut count = 0usize;
     let mut reachable = 0usize;
+    // The reachable points' index box, to crop the drawing to it.
+    let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
     for (n, s) in samples.into_iter().enumerate() {
         let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
         ensure!(k < nz, "more samples than the grid's {nx} x {ny} x {nz}");
         count += 1;
         if s.reachable && s.cond_j.is_finite() {
             reachable += 1;
+            for (a, v) in [i, j, k].into_iter().enumerate() {
+                lo[a] = lo[a].min(v);
+                hi[a] = hi[a].max(v);
+            }
             top[j * nx + i] = top[j * nx + i].min(s.cond_j);
             side[k * nx + i] = side[k * nx + i].min(s.cond_j);
         }
@@ -51,17 +57,24 @@ pub fn save_workspace_figures(
     };
     unreached(&mut top);
     unreached(&mut side);
-    let axis = |k: usize, n: usize| -> Vec<f64> {
-        (0..n)
-            .map(|i| {
+    // One empty cell around the reachable box, where the grid has it.
+    let range = |a: usize, n: usize| lo[a].saturating_sub(1)..(hi[a] + 2).min(n);
+    let (ri, rj, rk) = (range(0, nx), range(1, ny), range(2, nz));
+    let crop = |v: &[f64], rows: std::ops::Range<usize>| -> Vec<f64> {
+        rows.flat_map(|r| ri.clone().map(move |i| v[r * nx + i]))
+            .collect()
+    };
+    let (top, side) = (crop(&top, rj.clone()), crop(&side, rk.clone()));
+    let axis = |k: usize, n: std::ops::Range<usize>| -> Vec<f64> {
+        n.map(|i| {
                 let mut idx = [0, 0, 0];
                 idx[k] = i;
                 grid.point(idx[0], idx[1], idx[2])[k] * 1e3
             })
             .collect()
     };
-    let (x, y, z) = (axis(0, nx), axis(1, ny), axis(2, nz));
-    let caption = format!("{reachable} of {count} reachable; grey: none");
+    let (x, y, z) = (axis(0, ri.clone()), axis(1, rj), axis(2, rk));
+    let caption = format!("{reachable} of {count} grid points reachable");
     let figures = [
         (
             "top",
@@ -69,7 +82,7 @@ pub fn save_workspace_figures(
                 title: format!("workspace from above: smallest cond J along z ({caption})"),
                 x_label: "x [mm]".into(),
                 y_label: "y [mm]".into(),
-                value_label: "cond J (log scale)".into(),
+                value_label: "cond J".into(),
                 x: x.clone(),
                 y,
                 values: top,
@@ -83,7 +96,7 @@ pub fn save_workspace_figures(
                 title: format!("workspace from the side: smallest cond J along y ({caption})"),
                 x_label: "x [mm]".into(),
                 y_label: "z [mm]".into(),
-                value_label: "cond J (log scale)".into(),
+                value_label: "cond J".into(),
                 x,
                 y: z,
                 values: side,

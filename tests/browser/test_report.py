@@ -231,17 +231,17 @@ def test_rule_viewer_shows_the_librarys_rule_firing_at_the_logged_inputs(reports
     check_rule_viewer(page, "#rules-0", OUT / "simulate", [0.0, 0.0123, 0.2, 1.5, 4.2, 5.0], 0)
     # The surfaces are the system's: a few grid points against `spw fuzzy eval`,
     # and each joint's dot lies at its inputs and outputs.
-    for o in (0, 1):
-        s = page.evaluate(f"document.getElementById('surface-0-{o}').data[0]")
+    for k in (0, 1):
+        s = page.evaluate(f"document.getElementById('surface-0-{k}').data[0]")
         assert s["type"] == "surface" and len(s["x"]) == len(s["y"]) == 41
         for i, j in [(0, 0), (20, 20), (7, 33), (40, 12)]:
             out = json.loads(spw("fuzzy", "eval", "default", "--json", "--", repr(s["x"][i]), repr(s["y"][j])))["values"]
-            assert s["z"][j][i] == pytest.approx(out[o], rel=1e-6, abs=1e-7), (o, i, j)
-        dots = page.evaluate(f"document.getElementById('surface-0-{o}').data[1]")
+            assert s["z"][j][i] == pytest.approx(out[k], rel=1e-6, abs=1e-7), (k, i, j)
+        dots = page.evaluate(f"document.getElementById('surface-0-{k}').data[1]")
         _, _, inputs, _, outputs = rule_state(page, "#rules-0")
         assert dots["x"] == [x[0] for x in numbers(inputs)]
         assert dots["y"] == [x[1] for x in numbers(inputs)]
-        assert dots["z"] == [y[o] for y in numbers(outputs)]
+        assert dots["z"] == [y[k] for y in numbers(outputs)]
     assert_clean(o)
 
 
