@@ -139,6 +139,15 @@ pub struct Workspace {
     shape_key: (usize, usize, usize, usize, usize),
 }
 
+impl Workspace {
+    /// The firing strength of every rule (weights applied) at the inputs of
+    /// the last [`CompiledSystem::evaluate`] with this workspace: what
+    /// [`CompiledSystem::firing_strengths`] returns, without evaluating again.
+    pub fn firing(&self) -> &[f64] {
+        &self.firing
+    }
+}
+
 impl CompiledSystem {
     /// Validates `system` and precomputes everything evaluation needs.
     pub fn new(system: &FuzzySystem, resolution: Resolution) -> Result<Self> {

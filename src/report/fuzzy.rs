@@ -175,14 +175,14 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
         for (j, x) in per_joint.iter().enumerate() {
             sys.evaluate(x, &mut outputs, &mut ws)
                 .with_context(|| format!("the rule viewer at t = {} s, joint {}", row.t, j + 1))?;
-            let w = sys.firing_strengths(x)?;
+            let w = ws.firing();
             inputs.extend_from_slice(x);
-            firing.extend_from_slice(&w);
+            firing.extend_from_slice(w);
             crisp.extend_from_slice(&outputs);
             let g = row.gains.map_or([f64::NAN; 2], |g| [g.kp[j], g.kd[j]]);
             gains.extend_from_slice(&g);
             if mamdani {
-                aggregate(def, &tables, &w, &mut sets);
+                aggregate(def, &tables, w, &mut sets);
                 for set in &sets {
                     for &v in set {
                         // Membership degrees in [0, 1] to 1/65535: far below a pixel.
@@ -273,6 +273,10 @@ mod tests {
                 for x in [[0.0, 0.0], [-0.5, 1.7], [2.9, -3.0], [-1.25, -0.4], [3.0, 3.0]] {
                     let view = rule_view(&sys, &x, 0).unwrap();
                     let w = sys.firing_strengths(&x).unwrap();
+                    let mut ws = sys.workspace();
+                    let mut out = [0.0; 2];
+                    sys.evaluate(&x, &mut out, &mut ws).unwrap();
+                    assert_eq!(ws.firing(), &w[..]);
                     let mut sets: Vec<Vec<f64>> = xs.iter().map(|x| vec![0.0; x.len()]).collect();
                     aggregate(&def, &tables, &w, &mut sets);
                     for (o, set) in sets.iter().enumerate() {

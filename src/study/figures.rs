@@ -102,7 +102,15 @@ pub fn write_figures(
             };
             let stem = format!("dist_{}", info.key);
             save_distributions(&d, dir, &stem)?;
-            stems.push(stem);
+            stems.push(stem);            // Paired: where the controllers ran on the same draws, each one's
+            // difference to the first controller, draw by draw.
+            if n_ctl > 1 && m.draws.is_some() {
+                if let Some(d) = paired_distributions(m, records, info) {
+                    let stem = format!("paired_{}", info.key);
+                    save_distributions(&d, dir, &stem)?;
+                    stems.push(stem);
+                }
+            }
         }
     } else {
         notes.push(format!(
@@ -219,6 +227,83 @@ pub fn write_figures(
     let page = sweep_page(m, records, &metrics, page_heatmaps)?;
     atomic_write(&dir.join("report.html"), page.as_bytes())?;
     Ok((stems, notes))
+}
+
+/// The paired differences of `info` between each controller and the first,
+/// draw by draw (the same draw index is the same sampled plant and
+/// disturbance), per grid point; `None` when no draw completed under both.
+fn paired_distributions(
+    m: &Manifest,
+    records: &[RunRecord],
+    info: &MetricInfo,
+) -> Option<Distributions> {
+    let n_ctl = m.controllers.len();
+    let draws = m.draws.unwrap_or(1).max(1);
+    let mut v = vec![vec![None; draws]; m.case_count()];
+    for r in records.iter().filter(|r| r.status == Status::Completed) {
+        let case = r.grid_point * n_ctl + r.controller;
+        if let (Some(slot), Some(x)) = (
+            v.get_mut(case).and_then(|c| c.get_mut(r.draw)),
+            info.value(&r.metrics),
+        ) {
+            *slot = Some(x * info.scale);
+        }
+    }
+    let mut groups = Vec::new();
+    for case in (0..m.case_count()).filter(|c| c % n_ctl != 0) {
+        let first = case - case % n_ctl;
+        let d: Vec<f64> = v[case]
+            .iter()
+            .zip(&v[first])
+            .filter_map(|(a, b)| Some((*a)? - (*b)?))
+            .collect();
+        // As the distribution figures label a case: controller, grid values.
+        let mut parts = Vec::new();
+        if n_ctl > 2 || m.grid.is_empty() {
+            parts.push(m.controllers[case % n_ctl].label.clone());
+        }
+        let mut rest = case / n_ctl;
+        let mut values = Vec::new();
+        for axis in m.grid.iter().rev() {
+            let i = rest % axis.values.len();
+            rest /= axis.values.len();
+            values.push(match value_number(&axis.values[i]) {
+                Some(x) => format!("{x}"),
+                None => value_text(&axis.values[i]),
+            });
+        }
+        values.reverse();
+        if !values.is_empty() {
+            parts.push(values.join(", "));
+        }
+        let label = parts.join(": ");
+        groups.push((label, d));
+    }
+    if groups.iter().all(|(_, d)| d.is_empty()) {
+        return None;
+    }
+    Some(Distributions {
+        title: format!(
+            "{}: {}{} minus {}'s, the same draw{} ({})",
+            m.study,
+            if n_ctl == 2 {
+                format!("{}'s ", m.controllers[1].label)
+            } else {
+                String::new()
+            },
+            info.title,
+            m.controllers[0].label,
+            if m.grid.is_empty() {
+                String::new()
+            } else {
+                let keys: Vec<&str> = m.grid.iter().map(|g| g.path.as_str()).collect();
+                format!(", per {}", keys.join(", "))
+            },
+            draws_text(m)
+        ),
+        y_label: format!("difference of {} ({})", info.title, info.unit),
+        groups,
+    })
 }
 
 /// Most cases shown as box plots on the page.

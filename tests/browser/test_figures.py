@@ -37,3 +37,27 @@ def test_study_svgs_parse(reports):
     assert any(f.name.startswith("heatmap_") for f in files)
     for f in files:
         assert ET.parse(f).getroot().tag == NS + "svg", f
+
+
+def test_study_draws_paired_differences_when_the_draws_are_shared(reports):
+    # Two controllers on the same three draws: one paired figure per metric.
+    dists = sorted(f.stem for f in (OUT / "sweep").glob("dist_*.svg"))
+    paired = sorted(f.stem for f in (OUT / "sweep").glob("paired_*.svg"))
+    assert dists and [p.removeprefix("paired_") for p in paired] == [d.removeprefix("dist_") for d in dists]
+    root = ET.parse(OUT / "sweep" / "paired_rms_task_error.svg").getroot()
+    texts = " ".join(t.text.strip() for t in root.iter(NS + "text") if t.text)
+    assert "fuzzy PD's RMS task error minus PD's, the same draw" in texts, texts
+    assert "0.01, 500" in texts, texts
+
+
+def test_workspace_figures_parse_with_their_axes(reports):
+    for view in ["top", "side"]:
+        assert (OUT / f"workspace_{view}.png").stat().st_size > 10_000
+        root = ET.parse(OUT / f"workspace_{view}.svg").getroot()
+        assert root.tag == NS + "svg"
+        texts = " ".join(t.text.strip() for t in root.iter(NS + "text") if t.text)
+        assert "x [mm]" in texts and ("y [mm]" if view == "top" else "z [mm]") in texts, texts
+        assert "cond J" in texts and "grid points reachable" in texts, texts
+        # Cells drawn: many filled rectangles or paths.
+        cells = [e for e in root.iter() if e.tag in (NS + "rect", NS + "polygon", NS + "path")]
+        assert len(cells) > 100, f"{view}: {len(cells)} shapes"

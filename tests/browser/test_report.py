@@ -229,6 +229,13 @@ def test_rule_viewer_shows_the_librarys_rule_firing_at_the_logged_inputs(reports
               "rules-output-0-1", "surface-0-0", "surface-0-1"]:
         assert i in ids, (i, ids)
     check_rule_viewer(page, "#rules-0", OUT / "simulate", [0.0, 0.0123, 0.2, 1.5, 4.2, 5.0], 0)
+    # The README's picture of the Rule Viewer: its heading, table and first plots.
+    set_time(page, 0.08)  # in the transient, where many rules fire
+    top = page.evaluate(
+        "document.getElementById('rules-0').closest('.panel').parentElement.getBoundingClientRect().top + window.scrollY"
+    )
+    page.screenshot(path=str(OUT / "report-rules.png"), full_page=True,
+                    clip={"x": 0, "y": top, "width": 1400, "height": 1000})
     # The surfaces are the system's: a few grid points against `spw fuzzy eval`,
     # and each joint's dot lies at its inputs and outputs.
     for k in (0, 1):
