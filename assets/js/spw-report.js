@@ -56,6 +56,8 @@
   }
 
   function markReady() {
+    // When, after navigation started (ms): what the start-up benchmark reads.
+    document.body.setAttribute("data-ready-ms", String(Math.round(performance.now())));
     document.body.setAttribute("data-ready", "1");
   }
 

@@ -343,7 +343,11 @@ pub fn workspace(a: WorkspaceArgs) -> Result<()> {
     spw::report::html::write_page(&a.out.with_extension("html"), &page)?;
     // The static figures (from above and from the side), sampled once more.
     let dir = a.out.parent().unwrap_or(std::path::Path::new("."));
-    let stem = a.out.file_stem().and_then(|s| s.to_str()).unwrap_or("workspace");
+    let stem = a
+        .out
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("workspace");
     let figures =
         spw::report::workspace::save_workspace_figures(&grid, grid.samples(&mech), dir, stem)?;
 

@@ -17,9 +17,7 @@ use serde_json::{Value, json};
 use super::html::{b64_f32, b64_f64, decimate};
 use crate::control::{ControllerConfig, FuzzyGains};
 use crate::error::{Context, Result, ensure};
-use crate::fuzzy::{
-    CompiledSystem, FisKind, FuzzySystem, Resolution, control_surface, membership_curves,
-};
+use crate::fuzzy::{CompiledSystem, FisKind, FuzzySystem, Resolution, membership_curves};
 use crate::scenario::Scenario;
 use crate::sim::LogRow;
 
@@ -28,7 +26,8 @@ use crate::sim::LogRow;
 /// default system, so 1.6 MB at most.
 pub const MAX_RULE_FRAMES: usize = 500;
 /// Grid points per input of a drawn control surface.
-pub const SURFACE_GRID: usize = 41;
+/// (MATLAB's `gensurf` takes 15.)
+pub const SURFACE_GRID: usize = 31;
 /// Points of each drawn input membership function.
 const CURVE_POINTS: usize = 201;
 /// Points of the aggregated set of an exact (continuous) system.
@@ -95,12 +94,7 @@ fn grid(range: [f64; 2], n: usize) -> Vec<f64> {
 /// `tables[o][k]` (term `k` of output `o` on `xs[o]`). Rules that do not
 /// fire are skipped: their implied set is zero for min and product
 /// implication, and zero leaves max, sum and probor aggregation unchanged.
-fn aggregate(
-    def: &FuzzySystem,
-    tables: &[Vec<Vec<f64>>],
-    firing: &[f64],
-    out: &mut [Vec<f64>],
-) {
+fn aggregate(def: &FuzzySystem, tables: &[Vec<Vec<f64>>], firing: &[f64], out: &mut [Vec<f64>]) {
     for set in out.iter_mut() {
         set.iter_mut().for_each(|a| *a = 0.0);
     }
@@ -156,8 +150,13 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
     let mut ws = sys.workspace();
     let mut outputs = [0.0; 2];
     let mut sets: Vec<Vec<f64>> = xs.iter().map(|x| vec![0.0; x.len()]).collect();
-    let (mut t_text, mut inputs, mut firing, mut crisp, mut gains) =
-        (String::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut t_text, mut inputs, mut firing, mut crisp, mut gains) = (
+        String::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
     let mut set_bytes: Vec<u8> = Vec::new();
     let mut count = 0;
     for i in decimate(rows.len(), max_frames) {
@@ -208,11 +207,24 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
             })
         })
         .collect();
+    // Both surfaces in one pass over the grid (what `control_surface` gives
+    // for each output; a unit test checks it).
+    let (sx, sy) = (
+        grid(def.inputs[0].range, SURFACE_GRID),
+        grid(def.inputs[1].range, SURFACE_GRID),
+    );
+    let mut z = vec![Vec::with_capacity(sx.len() * sy.len()); 2];
+    for &y in &sy {
+        for &x in &sx {
+            sys.evaluate(&[x, y], &mut outputs, &mut ws)?;
+            z[0].push(outputs[0]);
+            z[1].push(outputs[1]);
+        }
+    }
     let mut surfaces = Vec::new();
     let mut output_vars = Vec::new();
     for (o, v) in def.outputs.iter().enumerate() {
-        let (sx, sy, z) = control_surface(sys, o, SURFACE_GRID)?;
-        surfaces.push(json!({ "x": sx, "y": sy, "z": b64_f32(z) }));
+        surfaces.push(json!({ "x": sx, "y": sy, "z": b64_f32(z[o].iter().copied()) }));
         output_vars.push(json!({ "name": v.name, "range": v.range, "x": b64_f32(xs[o].clone()) }));
     }
     Ok(json!({
@@ -245,7 +257,43 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fuzzy::{AggMethod, ImpMethod, default_self_tuning, rule_view};
+    use crate::fuzzy::{AggMethod, ImpMethod, control_surface, default_self_tuning, rule_view};
+
+    /// The page's surfaces are the library's `control_surface`, exactly.
+    #[test]
+    fn surfaces_equal_control_surface() {
+        let sys = CompiledSystem::new(&default_self_tuning(), Resolution::default()).unwrap();
+        let tuning = FuzzyTuning {
+            system: sys,
+            gains: FuzzyGains::default(),
+        };
+        let row = LogRow {
+            t: 0.0,
+            q_ref: nalgebra::Vector3::new(0.01, 0.0, -0.002),
+            q: nalgebra::Vector3::zeros(),
+            qd_ref: nalgebra::Vector3::zeros(),
+            qd: nalgebra::Vector3::zeros(),
+            tau: nalgebra::Vector3::zeros(),
+            gains: None,
+            p_ref: nalgebra::Vector3::zeros(),
+            p: nalgebra::Vector3::zeros(),
+            task_error: 0.0,
+            q_measured: nalgebra::Vector3::zeros(),
+            qd_measured: nalgebra::Vector3::new(0.1, 0.0, 0.0),
+            saturated: false,
+        };
+        let v = fuzzy_json(&tuning, std::slice::from_ref(&row), 10).unwrap();
+        for o in 0..2 {
+            let (x, y, z) = control_surface(&tuning.system, o, SURFACE_GRID).unwrap();
+            let s = &v["surfaces"][o];
+            assert_eq!(s["x"], serde_json::json!(x));
+            assert_eq!(s["y"], serde_json::json!(y));
+            assert_eq!(s["z"], serde_json::json!(b64_f32(z)));
+        }
+        // The one frame: joint 1's inputs E = 150 * 0.01 = 1.5, EC = 15 * -0.1 = -1.5.
+        assert_eq!(tuning.inputs(&row, 0), [1.5, -1.5]);
+        assert_eq!(v["frames"], 1);
+    }
 
     /// The page's aggregated sets are the library's Rule Viewer's, exactly,
     /// for every implication and aggregation the engine has.
@@ -270,7 +318,13 @@ mod tests {
                             .collect()
                     })
                     .collect();
-                for x in [[0.0, 0.0], [-0.5, 1.7], [2.9, -3.0], [-1.25, -0.4], [3.0, 3.0]] {
+                for x in [
+                    [0.0, 0.0],
+                    [-0.5, 1.7],
+                    [2.9, -3.0],
+                    [-1.25, -0.4],
+                    [3.0, 3.0],
+                ] {
                     let view = rule_view(&sys, &x, 0).unwrap();
                     let w = sys.firing_strengths(&x).unwrap();
                     let mut ws = sys.workspace();

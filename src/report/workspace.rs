@@ -67,11 +67,11 @@ pub fn save_workspace_figures(
     let (top, side) = (crop(&top, rj.clone()), crop(&side, rk.clone()));
     let axis = |k: usize, n: std::ops::Range<usize>| -> Vec<f64> {
         n.map(|i| {
-                let mut idx = [0, 0, 0];
-                idx[k] = i;
-                grid.point(idx[0], idx[1], idx[2])[k] * 1e3
-            })
-            .collect()
+            let mut idx = [0, 0, 0];
+            idx[k] = i;
+            grid.point(idx[0], idx[1], idx[2])[k] * 1e3
+        })
+        .collect()
     };
     let (x, y, z) = (axis(0, ri.clone()), axis(1, rj), axis(2, rk));
     let caption = format!("{reachable} of {count} grid points reachable");

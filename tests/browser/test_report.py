@@ -84,8 +84,12 @@ def test_page_becomes_interactive(reports, open_report):
     quiet machine; a timed assertion on a shared one would be flaky, so the
     test bounds only a hang and the number is reported (docs/report.md)."""
     o = open_report(reports["simulate"])
-    (OUT / "interactive-seconds.txt").write_text(f"{o.load_s:.3f}\n")
-    print(f"report.html of the paper's experiment interactive after {o.load_s:.3f} s")
+    # The page's own clock (from navigation start to the moment it set
+    # data-ready) and the test's wall clock (later when the page's thread is
+    # busy drawing the 2D plots, which delays Playwright's polling).
+    page_s = int(o.page.evaluate("document.body.dataset.readyMs")) / 1000
+    (OUT / "interactive-seconds.txt").write_text(f"{page_s:.3f} page clock, {o.load_s:.3f} wall clock\n")
+    print(f"report.html of the paper's experiment interactive after {page_s:.3f} s ({o.load_s:.3f} s seen by the test)")
     assert o.load_s <= 30.0, f"interactive after {o.load_s:.3f} s"
 
 
@@ -240,8 +244,8 @@ def test_rule_viewer_shows_the_librarys_rule_firing_at_the_logged_inputs(reports
     # and each joint's dot lies at its inputs and outputs.
     for k in (0, 1):
         s = page.evaluate(f"document.getElementById('surface-0-{k}').data[0]")
-        assert s["type"] == "surface" and len(s["x"]) == len(s["y"]) == 41
-        for i, j in [(0, 0), (20, 20), (7, 33), (40, 12)]:
+        assert s["type"] == "surface" and len(s["x"]) == len(s["y"]) == 31
+        for i, j in [(0, 0), (15, 15), (7, 23), (30, 12)]:
             out = json.loads(spw("fuzzy", "eval", "default", "--json", "--", repr(s["x"][i]), repr(s["y"][j])))["values"]
             assert s["z"][j][i] == pytest.approx(out[k], rel=1e-6, abs=1e-7), (k, i, j)
         dots = page.evaluate(f"document.getElementById('surface-0-{k}').data[1]")

@@ -675,3 +675,45 @@ fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
         );
     }
 }
+
+// ---------------------------------------------------------------- workspace figures
+
+/// `spw workspace`'s static figures: both views written as PNG and SVG, the
+/// reachable cells coloured and the unreachable ones grey; a sample count
+/// that does not fit the grid is a clear error, not a wrong picture.
+#[test]
+fn workspace_figures_colour_the_reachable_cells_and_check_the_grid() {
+    use spw::kinematics::workspace::WorkspaceGrid;
+    use spw::mechanism::Mechanism;
+    use spw::report::workspace::save_workspace_figures;
+
+    let mech = Mechanism::default();
+    let grid = WorkspaceGrid::enclosing(&mech, [12, 12, 12]);
+    let dir = out_dir("workspace");
+    let files = save_workspace_figures(&grid, grid.samples(&mech), &dir, "ws").unwrap();
+    assert_eq!(files.len(), 4);
+    for view in ["top", "side"] {
+        let img = Image::read(&dir.join(format!("ws_{view}.png")));
+        let grey = img.count_colour([190, 190, 190]);
+        let total = (img.width * img.height) as usize;
+        // Both reachable (coloured) and unreachable (grey) cells show.
+        assert!(grey > total / 100, "{view}: {grey} grey pixels");
+        let coloured = (0..img.height)
+            .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let [r, g, b] = img.pixel(x, y);
+                r.abs_diff(g) > 40 || g.abs_diff(b) > 40
+            })
+            .count();
+        assert!(coloured > total / 20, "{view}: {coloured} coloured pixels");
+        let svg = fs::read_to_string(dir.join(format!("ws_{view}.svg"))).unwrap();
+        assert!(svg.contains("x [mm]") && svg.contains("cond J"), "{view}");
+    }
+    let short = grid.samples(&mech).take(100);
+    let e = save_workspace_figures(&grid, short, &dir, "bad").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("100 samples for a grid of 12 x 12 x 12"),
+        "{e}"
+    );
+}
