@@ -102,14 +102,16 @@ pub fn write_figures(
             };
             let stem = format!("dist_{}", info.key);
             save_distributions(&d, dir, &stem)?;
-            stems.push(stem); // Paired: where the controllers ran on the same draws, each one's
+            stems.push(stem);
+            // Paired: where the controllers ran on the same draws, each one's
             // difference to the first controller, draw by draw.
-            if n_ctl > 1 && m.draws.is_some() {
-                if let Some(d) = paired_distributions(m, records, info) {
-                    let stem = format!("paired_{}", info.key);
-                    save_distributions(&d, dir, &stem)?;
-                    stems.push(stem);
-                }
+            if n_ctl > 1
+                && m.draws.is_some()
+                && let Some(d) = paired_distributions(m, records, info)
+            {
+                let stem = format!("paired_{}", info.key);
+                save_distributions(&d, dir, &stem)?;
+                stems.push(stem);
             }
         }
     } else {
