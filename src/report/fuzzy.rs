@@ -213,7 +213,9 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
         grid(def.inputs[0].range, SURFACE_GRID),
         grid(def.inputs[1].range, SURFACE_GRID),
     );
-    let mut z = vec![Vec::with_capacity(sx.len() * sy.len()); 2];
+    let mut z: Vec<Vec<f64>> = (0..2)
+        .map(|_| Vec::with_capacity(sx.len() * sy.len()))
+        .collect();
     for &y in &sy {
         for &x in &sx {
             sys.evaluate(&[x, y], &mut outputs, &mut ws)?;
