@@ -423,10 +423,19 @@ fn workspace_writes_the_grid_and_a_summary() {
     assert!(number_after(&text, "max cond J") <= 2.4, "{text}");
     assert!(number_after(&text, "min B_ii/(|p| l)") > 0.4, "{text}");
     assert!(
-        text.ends_with(&format!("wrote {}\n", csv_path.display())),
+        text.contains(&format!("wrote {}\n", csv_path.display())),
         "{text}"
     );
-    // nothing but the CSV and its 3D view is left in the folder (written atomically)
+    // Then the 3D view and the static figures, each named.
+    let stem = csv_path.with_extension("");
+    assert!(
+        text.ends_with(&format!(
+            "wrote {s}.html\nwrote {s}_top.png\nwrote {s}_top.svg\nwrote {s}_side.png\nwrote {s}_side.svg\n",
+            s = stem.display()
+        )),
+        "{text}"
+    );
+    // nothing but the CSV, its 3D view and figures is left in the folder (written atomically)
     let mut names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())
@@ -434,10 +443,15 @@ fn workspace_writes_the_grid_and_a_summary() {
     names.sort();
     assert_eq!(
         names,
-        vec![
-            std::ffi::OsString::from("ws.csv"),
-            std::ffi::OsString::from("ws.html")
+        [
+            "ws.csv",
+            "ws.html",
+            "ws_side.png",
+            "ws_side.svg",
+            "ws_top.png",
+            "ws_top.svg"
         ]
+        .map(std::ffi::OsString::from)
     );
 }
 

@@ -63,7 +63,18 @@ fn workspace_held_the_whole_grid_and_its_csv_in_memory() {
         .map(|e| e.unwrap().file_name())
         .collect();
     names.sort();
-    // The CSV and its 3D view (decimated: it too fits in the 50 MB).
-    assert_eq!(names, ["ws.csv", "ws.html"]);
+    // The CSV, its 3D view (decimated: it too fits in the 50 MB) and its
+    // static figures (two projections of the grid, not the grid).
+    assert_eq!(
+        names,
+        [
+            "ws.csv",
+            "ws.html",
+            "ws_side.png",
+            "ws_side.svg",
+            "ws_top.png",
+            "ws_top.svg"
+        ]
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
