@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod figures;
 pub mod font;
+pub mod fuzzy;
 pub mod html;
 pub mod metrics;
 pub mod model_error;
