@@ -354,12 +354,7 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     }
                     envelope(&s.polys, &mut s.cross, a, b, visit);
                 }
-                AggMethod::Max if out.imp == ImpMethod::Min => {
-                    mixed_envelope(&s.fns, out.slots, &mut s.cross, a, b, visit)
-                }
-                // Product implication: no clipped plateaus; the pointwise
-                // maximum is integrated as it stands (the mixed envelope
-                // misplaced a crossing of a scaled NOT term, issue 14).
+                AggMethod::Max => mixed_envelope(&s.fns, out.slots, &mut s.cross, a, b, visit),
                 AggMethod::Sum if all_poly => {
                     let mut q = Poly::constant(0.0).shifted(a);
                     for f in s.fns.iter() {
@@ -390,7 +385,7 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     visit.poly(a, b, &Poly::constant(c));
                 }
                 // A sum or probor of smooth functions is smooth on [a, b].
-                AggMethod::Max | AggMethod::Sum | AggMethod::Probor => {
+                AggMethod::Sum | AggMethod::Probor => {
                     let terms: &[CellTerm] = &s.terms;
                     let f = |x: f64| {
                         let mut acc = 0.0;
@@ -582,8 +577,14 @@ impl Pair<'_> {
         }
         self.budget -= 1;
         let (fm, gm) = (self.f.eval(self.slots, m), self.g.eval(self.slots, m));
-        if dp == 0.0 && dq == 0.0 && fm == gm {
-            return; // the same function here
+        if fm == gm {
+            if dp == 0.0 && dq == 0.0 {
+                return; // the same function here
+            }
+            // They meet exactly at the midpoint: a crossing (or a touch,
+            // which costs one harmless cut). Neither half sees it as a sign
+            // change, since its difference is zero at their common end.
+            self.push(m, out);
         }
         self.isolate(p, m, [fp, fm, gp, gm], depth - 1, out);
         self.isolate(m, q, [fm, fq, gm, gq], depth - 1, out);

@@ -36,22 +36,25 @@ const WG: [f64; 4] = [
     0.417_959_183_673_469_387_755_102_040_816_327,
 ];
 
-/// Target error per unit length, on both integrals.
+/// Target error per unit length and unit height of `f`, on both integrals.
 const TOLERANCE: f64 = 1e-14;
 /// Deepest bisection (an interval of 2^-45 of the piece: far below any kink's influence).
 const MAX_DEPTH: u32 = 45;
 
-/// `(K15, G7)` estimates of `(integral f, integral x f)` over `[a, b]`.
-fn gk15(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
+/// `(K15, G7)` estimates of `(integral f, integral x f)` over `[a, b]`, and
+/// the largest `|f|` at the nodes.
+fn gk15(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> ([f64; 2], [f64; 2], f64) {
     let c = 0.5 * (a + b);
     let h = 0.5 * (b - a);
     let fc = f(c);
     let mut k = [WGK[7] * fc, WGK[7] * fc * c];
     let mut g = [WG[3] * fc, WG[3] * fc * c];
+    let mut big = fc.abs();
     for j in 0..7 {
         let x1 = c - h * XGK[j];
         let x2 = c + h * XGK[j];
         let (f1, f2) = (f(x1), f(x2));
+        big = big.max(f1.abs()).max(f2.abs());
         k[0] += WGK[j] * (f1 + f2);
         k[1] += WGK[j] * (f1 * x1 + f2 * x2);
         if j % 2 == 1 {
@@ -60,7 +63,7 @@ fn gk15(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
             g[1] += w * (f1 * x1 + f2 * x2);
         }
     }
-    ([k[0] * h, k[1] * h], [g[0] * h, g[1] * h])
+    ([k[0] * h, k[1] * h], [g[0] * h, g[1] * h], big)
 }
 
 /// `(integral of f, integral of x f)` over `[a, b]`, adaptively to about
@@ -74,8 +77,11 @@ pub(crate) fn moments(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
 }
 
 fn adapt(f: &dyn Fn(f64) -> f64, a: f64, b: f64, depth: u32) -> [f64; 2] {
-    let (k, g) = gk15(f, a, b);
-    let len = b - a;
+    let (k, g, big) = gk15(f, a, b);
+    // Relative to the size of f: a set that fires at 1e-16 is integrated as
+    // accurately as one that fires at 1 (an absolute tolerance accepted its
+    // first, poor estimate, issue 14).
+    let len = (b - a) * big;
     let scale = 1.0 + a.abs().max(b.abs());
     let m = 0.5 * (a + b);
     if depth == 0
@@ -168,7 +174,7 @@ mod tests {
     fn kronrod_is_exact_to_degree_22_and_gauss_to_13() {
         for k in 0..=22 {
             let f = move |x: f64| x.powi(k);
-            let (kr, ga) = gk15(&f, -1.0, 1.0);
+            let (kr, ga, _) = gk15(&f, -1.0, 1.0);
             let exact = if k % 2 == 0 {
                 2.0 / (k as f64 + 1.0)
             } else {

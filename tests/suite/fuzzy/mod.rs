@@ -6,6 +6,7 @@
 
 mod cli;
 mod conformance;
+mod continuous;
 mod default;
 mod fis;
 mod matlab;

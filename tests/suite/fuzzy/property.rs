@@ -22,7 +22,7 @@ use spw::fuzzy::{
     ImpMethod, MembershipFunction, OrMethod, Resolution, Rule, Term, Variable, write_fis,
 };
 
-use super::support;
+use super::{continuous, support};
 
 fn shape(rng: &mut ChaCha8Rng, lo: f64, hi: f64, neighbour: Option<f64>) -> MembershipFunction {
     let w = hi - lo;
@@ -238,6 +238,40 @@ fn system(rng: &mut ChaCha8Rng, defuzz: DefuzzMethod) -> (FuzzySystem, Vec<f64>)
     (sys, x)
 }
 
+/// The continuous reference for centroid and bisector: the value and the
+/// error allowed, as a fraction of the output range.
+fn reference(sys: &FuzzySystem, x: &[f64], y: f64) -> (f64, f64) {
+    let w = continuous::firing(sys, x);
+    let [lo, hi] = sys.outputs[0].range;
+    if w.iter().sum::<f64>() == 0.0 {
+        return ((lo + hi) / 2.0, 0.0);
+    }
+    let agg = continuous::Aggregate::new(sys, 0, &w);
+    let Some(m) = continuous::moments(&agg) else {
+        return ((lo + hi) / 2.0, 0.0);
+    };
+    match sys.defuzz_method {
+        DefuzzMethod::Centroid => (m.centroid, CENTROID_TOL),
+        DefuzzMethod::Bisector => {
+            // Where the aggregate is (nearly) zero at the bisector, the point is
+            // fixed only through its area: accept an engine value whose area to
+            // the left is half the total to 1e-12 of it.
+            let err = (continuous::area_to(&agg, y) - m.area / 2.0).abs() / m.area;
+            if err <= 1e-12 {
+                (y, 0.0)
+            } else {
+                (m.bisector, BISECTOR_TOL)
+            }
+        }
+        _ => (support::exact_evalfis(sys, x)[0], 1e-9),
+    }
+}
+
+/// Centroid and bisector: exact mode within these fractions of the range of
+/// the independent reference (`continuous`).
+const CENTROID_TOL: f64 = 1e-10;
+const BISECTOR_TOL: f64 = 1e-10;
+
 /// `count` random systems from `seed`, cycling over `methods`.
 fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -247,12 +281,20 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
         let (sys, x) = system(&mut rng, methods[n % methods.len()]);
         let c = CompiledSystem::new(&sys, Resolution::Exact).unwrap();
         let y = c.eval(&x).unwrap()[0];
-        let r = std::panic::catch_unwind(|| support::exact_evalfis(&sys, &x)[0])
+        let (r, tol) = std::panic::catch_unwind(|| reference(&sys, &x, y))
             .unwrap_or_else(|_| panic!("system {n} at {x:?}:\n{}", write_fis(&sys)));
         let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
         let err = (y - r).abs() / w;
-        if err.is_nan() || err > 1e-9 {
+        if err.is_nan() || err > tol {
             failures += 1;
+            if let Ok(dir) = std::env::var("SPW_FUZZY_DUMP") {
+                let _ = std::fs::create_dir_all(&dir);
+                let _ = std::fs::write(
+                    format!("{dir}/s{seed}_{n}.fis"),
+                    format!("% at {x:?}: exact {y}, reference {r}, err {err:e}\n{}", write_fis(&sys)),
+                );
+            }
+            eprintln!("FAIL seed {seed} system {n} err {err:.3e} exact {y} ref {r}");
         }
         if err.is_nan() || err > worst.0 {
             worst = (
@@ -264,9 +306,10 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
             );
         }
     }
+    eprintln!("seed {seed}: {failures} of {count} failed; largest error {:.3e}", worst.0);
     assert!(
         failures == 0,
-        "{failures} of {count} systems off by more than 1e-9 of the range; the largest error, {:.3e}, in {}",
+        "{failures} of {count} systems off by more than the tolerance; the largest error, {:.3e}, in {}",
         worst.0,
         worst.1
     );
