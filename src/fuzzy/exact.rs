@@ -206,6 +206,7 @@ pub(crate) fn defuzzify(
             sweep(out, s, &mut top);
             let mut set = MaxSet::new(top.best);
             sweep(out, s, &mut set);
+            set.finish();
             match method {
                 DefuzzMethod::Mom => set.mean(),
                 DefuzzMethod::Som => set.smallest,
@@ -220,6 +221,11 @@ pub(crate) fn defuzzify(
 trait Visitor {
     fn poly(&mut self, u: f64, v: f64, p: &Poly);
     fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64);
+    /// A smooth segment known to be monotone (one piece of one term): its
+    /// extremes are its ends.
+    fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+        self.smooth(u, v, f);
+    }
 }
 
 /// The terms of a cell whose rule outputs are not zero there.
@@ -483,7 +489,7 @@ fn mixed_envelope<V: Visitor>(
                 Stretch::Smooth { slot, scale } => {
                     let shape = &slots[*slot as usize];
                     let scale = *scale;
-                    visit.smooth(x0, x1, &|x| scale * shape.membership(x));
+                    visit.smooth_monotone(x0, x1, &|x| scale * shape.membership(x));
                 }
             }
             x0 = x1;
@@ -750,6 +756,10 @@ impl Visitor for Bisector {
     }
 }
 
+/// Relative tolerance of the height: values within `TIE * height` of it
+/// reach it (docs/fuzzy.md, "Exact").
+pub(crate) const TIE: f64 = 1e-13;
+
 /// The height of the aggregated set.
 struct Top {
     best: f64,
@@ -762,10 +772,15 @@ impl Visitor for Top {
     fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
         self.best = self.best.max(quadrature::maximise(f, u, v).0);
     }
+    fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+        self.best = self.best.max(f(u)).max(f(v));
+    }
 }
 
 /// The set where the aggregated set reaches its height: plateaus (measured)
-/// and isolated points.
+/// and isolated points. Where it has plateaus, its isolated points are
+/// ignored by every method (they have no measure, and denser samples never
+/// see them: the limit of MATLAB's sampled som and lom).
 struct MaxSet {
     top: f64,
     tol: f64,
@@ -774,28 +789,23 @@ struct MaxSet {
     points: usize,
     point_sum: f64,
     last_point: f64,
+    /// Smallest and largest magnitude on the plateaus, and among the points.
+    plateau: Extremes,
+    isolated: Extremes,
     smallest: Option<f64>,
     largest: Option<f64>,
 }
 
-impl MaxSet {
-    fn new(top: f64) -> Self {
-        MaxSet {
-            top,
-            // Values within this of the height count as reaching it.
-            tol: 1e-12 * top.max(1.0),
-            length: 0.0,
-            centre_sum: 0.0,
-            points: 0,
-            point_sum: 0.0,
-            last_point: f64::NAN,
-            smallest: None,
-            largest: None,
-        }
-    }
+/// The values of smallest and largest magnitude seen (the leftmost on a tie,
+/// as MATLAB's first index).
+#[derive(Default)]
+struct Extremes {
+    smallest: Option<f64>,
+    largest: Option<f64>,
+}
 
+impl Extremes {
     fn consider(&mut self, x: f64) {
-        // MATLAB compares magnitudes and keeps the first (leftmost) on a tie.
         match self.smallest {
             Some(s) if !(x.abs() < s.abs() || (x.abs() == s.abs() && x < s)) => {}
             _ => self.smallest = Some(x),
@@ -805,15 +815,48 @@ impl MaxSet {
             _ => self.largest = Some(x),
         }
     }
+}
+
+impl MaxSet {
+    fn new(top: f64) -> Self {
+        MaxSet {
+            top,
+            // Values within this of the height count as reaching it: ties
+            // within rounding (the same level reached through sums or
+            // probors taken in another order), far below the differences
+            // of distinct levels.
+            tol: TIE * top,
+            length: 0.0,
+            centre_sum: 0.0,
+            points: 0,
+            point_sum: 0.0,
+            last_point: f64::NAN,
+            plateau: Extremes::default(),
+            isolated: Extremes::default(),
+            smallest: None,
+            largest: None,
+        }
+    }
 
     fn interval(&mut self, u: f64, v: f64) {
         self.length += v - u;
         self.centre_sum += 0.5 * (u + v) * (v - u);
-        self.consider(u);
-        self.consider(v);
+        self.plateau.consider(u);
+        self.plateau.consider(v);
         if u < 0.0 && v > 0.0 {
-            self.consider(0.0);
+            self.plateau.consider(0.0);
         }
+    }
+
+    /// Settles som and lom once the sweep is done.
+    fn finish(&mut self) {
+        let e = if self.length > 0.0 {
+            &self.plateau
+        } else {
+            &self.isolated
+        };
+        self.smallest = e.smallest;
+        self.largest = e.largest;
     }
 
     fn point(&mut self, x: f64) {
@@ -823,7 +866,7 @@ impl MaxSet {
         self.last_point = x;
         self.points += 1;
         self.point_sum += x;
-        self.consider(x);
+        self.isolated.consider(x);
     }
 
     fn reaches(&self, y: f64) -> bool {
@@ -854,6 +897,13 @@ impl Visitor for MaxSet {
         xs.sort_unstable_by(f64::total_cmp);
         for x in xs {
             if self.reaches(p.eval(x)) {
+                self.point(x);
+            }
+        }
+    }
+    fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+        for x in [u, v] {
+            if self.reaches(f(x)) {
                 self.point(x);
             }
         }

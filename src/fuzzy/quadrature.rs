@@ -84,12 +84,14 @@ fn adapt(f: &dyn Fn(f64) -> f64, a: f64, b: f64, depth: u32) -> [f64; 2] {
     let len = (b - a) * big;
     let scale = 1.0 + a.abs().max(b.abs());
     let m = 0.5 * (a + b);
-    if depth == 0
-        || m <= a
-        || m >= b
-        || ((k[0] - g[0]).abs() <= TOLERANCE * len
-            && (k[1] - g[1]).abs() <= TOLERANCE * len * scale)
-    {
+    let within = |tol: f64| {
+        (k[0] - g[0]).abs() <= TOLERANCE * tol && (k[1] - g[1]).abs() <= TOLERANCE * tol * scale
+    };
+    // A curve whose rounding is larger than its values (a dsigmf that is the
+    // small difference of two sigmoids near 1) never meets the relative
+    // tolerance: eight levels down, the absolute one (1e-14 per unit
+    // length) is enough, which bounds the work at 256 pieces.
+    if depth == 0 || m <= a || m >= b || within(len) || (depth + 8 <= MAX_DEPTH && within(b - a)) {
         return k;
     }
     let l = adapt(f, a, m, depth - 1);

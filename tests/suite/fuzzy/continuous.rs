@@ -315,7 +315,10 @@ impl Aggregate {
         if self.agg == "max" {
             for (i, r) in self.rules.iter().enumerate() {
                 for s in &self.rules[i + 1..] {
-                    scan(&|y| self.rule_value(r, y) - self.rule_value(s, y), &mut cuts);
+                    scan(
+                        &|y| self.rule_value(r, y) - self.rule_value(s, y),
+                        &mut cuts,
+                    );
                 }
             }
         }
@@ -360,7 +363,12 @@ pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
         let d0 = left[0] + right[0] - whole[0];
         let d1 = left[1] + right[1] - whole[1];
         let scale = 1.0 + a.abs().max(b.abs());
-        if d0.abs() <= 15.0 * tol && d1.abs() <= 15.0 * tol * scale {
+        // Rounding of the sums themselves: below it no estimate improves.
+        let noise = 64.0 * f64::EPSILON * (left[0].abs() + right[0].abs());
+        if !(d0.is_finite() && d1.is_finite())
+            || (d0.abs() <= 15.0 * tol && d1.abs() <= 15.0 * tol * scale)
+            || (d0.abs() <= noise && d1.abs() <= noise * scale)
+        {
             return [
                 left[0] + right[0] + d0 / 15.0,
                 left[1] + right[1] + d1 / 15.0,
@@ -375,7 +383,7 @@ pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
     }
     let m = 0.5 * (a + b);
     let (fa, fm, fb) = (f(a), f(m), f(b));
-    let r = rec(f, a, b, fa, fm, fb, rule(fa, fm, fb, a, b), tol, 50);
+    let r = rec(f, a, b, fa, fm, fb, rule(fa, fm, fb, a, b), tol, 40);
     (r[0], r[1])
 }
 

@@ -6,7 +6,7 @@
 
 mod cli;
 mod conformance;
-mod continuous;
+pub(crate) mod continuous;
 mod default;
 mod fis;
 mod matlab;

@@ -1,19 +1,24 @@
-//! Exact mode (`samples = 0`) on random Mamdani systems against an
-//! independent reference: the naive pointwise aggregate of `support`
-//! integrated by adaptive Boole quadrature, its maxima located by sampling
-//! and golden-section search (`support::exact_defuzz`). The systems use
+//! Exact mode (`samples = 0`) on random Mamdani systems. The systems use
 //! every membership-function shape, every AND, OR, implication, aggregation
 //! and defuzzification method, NOT terms, weights, near-equal clip levels
 //! (two rules firing at levels 1e-12 to 1e-3 apart), plateaus (trapmf,
-//! gauss2mf, zmf, smf, pimf, clipped tops) and touching supports. 10,000
-//! systems in four tests of 2,500; every output must agree to 1e-9 of its
-//! range.
+//! gauss2mf, zmf, smf, pimf, clipped tops) and touching supports.
 //!
-//! NOT YET PASSING, hence ignored (run with `--ignored`): at the last run
-//! 37 (centroid) and 42 (bisector) of 2,500 systems differed by more than
-//! 1e-9 of the range (up to 4e-3 and 2e-2), and hundreds for mom, som, lom,
-//! where the reference's classification of plateaus and peaks is itself
-//! unproven. Each failure prints the system as a .fis file.
+//! Centroid and bisector are held against `continuous`, a reference that
+//! shares no code with the engine (MATLAB's formulas written again, the
+//! aggregate folded pointwise, its non-smooth points found by a sign scan,
+//! adaptive Simpson): the centroid within 1e-10 of the range; the bisector
+//! within 1e-10 of the range, or, where the aggregate is nearly zero at it
+//! (the point is then fixed only through its area), with the area to its
+//! left equal to half the total to 1e-12 of it. 300 systems each by
+//! default (a few seconds); `SPW_FUZZY_COUNT=2500` runs more (2,500 took
+//! about 5 minutes for the bisector on the shared machine, and every one
+//! passed). `SPW_FUZZY_DUMP=DIR` writes each failing system as a .fis file.
+//!
+//! mom, som and lom (ignored, open): the reference for them is still the
+//! older `support::exact_defuzz`, whose split of the maximum set into
+//! plateaus and peaks does not follow the definition of docs/fuzzy.md
+//! (plateaus first, ties within 1e-13 of the height).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -274,6 +279,10 @@ const BISECTOR_TOL: f64 = 1e-10;
 
 /// `count` random systems from `seed`, cycling over `methods`.
 fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
+    let count = std::env::var("SPW_FUZZY_COUNT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(count);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut worst = (0.0, String::new());
     let mut failures = 0;
@@ -291,7 +300,10 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
                 let _ = std::fs::create_dir_all(&dir);
                 let _ = std::fs::write(
                     format!("{dir}/s{seed}_{n}.fis"),
-                    format!("% at {x:?}: exact {y}, reference {r}, err {err:e}\n{}", write_fis(&sys)),
+                    format!(
+                        "% at {x:?}: exact {y}, reference {r}, err {err:e}\n{}",
+                        write_fis(&sys)
+                    ),
                 );
             }
             eprintln!("FAIL seed {seed} system {n} err {err:.3e} exact {y} ref {r}");
@@ -306,7 +318,10 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
             );
         }
     }
-    eprintln!("seed {seed}: {failures} of {count} failed; largest error {:.3e}", worst.0);
+    eprintln!(
+        "seed {seed}: {failures} of {count} failed; largest error {:.3e}",
+        worst.0
+    );
     assert!(
         failures == 0,
         "{failures} of {count} systems off by more than the tolerance; the largest error, {:.3e}, in {}",
@@ -316,25 +331,23 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
 }
 
 #[test]
-#[ignore = "open: exact mode still differs from the reference on some random systems (issue 14; run with --ignored)"]
 fn exact_centroid_on_random_systems() {
-    check(1, 2500, &[DefuzzMethod::Centroid]);
+    check(1, 300, &[DefuzzMethod::Centroid]);
 }
 
 #[test]
-#[ignore = "open: exact mode still differs from the reference on some random systems (issue 14; run with --ignored)"]
 fn exact_bisector_on_random_systems() {
-    check(2, 2500, &[DefuzzMethod::Bisector]);
+    check(2, 300, &[DefuzzMethod::Bisector]);
 }
 
 #[test]
-#[ignore = "open: exact mode still differs from the reference on some random systems (issue 14; run with --ignored)"]
+#[ignore = "open: the mom/som/lom reference does not follow docs/fuzzy.md yet (issue 14; run with --ignored)"]
 fn exact_mom_on_random_systems() {
     check(3, 2500, &[DefuzzMethod::Mom]);
 }
 
 #[test]
-#[ignore = "open: exact mode still differs from the reference on some random systems (issue 14; run with --ignored)"]
+#[ignore = "open: the mom/som/lom reference does not follow docs/fuzzy.md yet (issue 14; run with --ignored)"]
 fn exact_som_and_lom_on_random_systems() {
     check(4, 2500, &[DefuzzMethod::Som, DefuzzMethod::Lom]);
 }

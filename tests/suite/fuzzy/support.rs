@@ -32,10 +32,10 @@ fn mu(sys: &FuzzySystem, input: bool, var: usize, term: usize, x: f64) -> f64 {
     } else {
         &sys.outputs[var]
     };
-    match &v.terms[term].mf {
-        MembershipFunction::Shape(s) => s.eval(x),
-        _ => panic!("not a shape"),
-    }
+    let mf = &v.terms[term].mf;
+    assert!(matches!(mf, MembershipFunction::Shape(_)), "not a shape");
+    // MATLAB's formulas written again in `continuous`, not the engine's.
+    super::continuous::mf(mf.type_name(), &mf.params(), x)
 }
 
 /// Firing strength of every rule, weight applied (fis.c `fisComputeFiringStrength`):
