@@ -431,7 +431,7 @@ pub fn moments(agg: &Aggregate) -> Option<Moments> {
             if need <= 0.0 {
                 r = a;
             }
-            while need > 0.0 {
+            while need > 0.0 && l < r {
                 let m = 0.5 * (l + r);
                 if m <= l || m >= r {
                     break;
