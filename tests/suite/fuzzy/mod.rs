@@ -6,6 +6,7 @@
 
 mod cli;
 mod conformance;
+pub(crate) mod continuous;
 mod default;
 mod fis;
 mod matlab;
