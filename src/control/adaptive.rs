@@ -28,6 +28,7 @@
 //! adaptation's, not a higher gain's.
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
 use super::{ControlInput, ControlOutput, Controller, check_per_joint, check_step, fmt_vec3};
 use crate::dynamics::regressor::{
@@ -38,6 +39,25 @@ use crate::error::{Error, Result};
 use crate::kinematics::KinematicsData;
 use crate::mechanism::Mechanism;
 use crate::trajectory::JointPoint;
+
+/// Where the adaptation law evaluates its regressor (the torque always uses
+/// `Y(q, qd, qr_d, qr_dd)` at the measured state).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegressorState {
+    /// `d theta^/dt = Gamma Y(q, qd, qr_d, qr_dd)^T s`: Slotine and Li's law.
+    #[default]
+    Measured,
+    /// `d theta^/dt = Gamma Y_d^T s` with `Y_d = Y(q_d, qd_d, qd_d, qdd_d)`
+    /// at the reference: the adaptation of Sadegh and Horowitz's desired
+    /// compensation law (DCAL). `Y_d` carries no sensor noise, so the
+    /// adaptation integrates zero-mean noise instead of the bias of
+    /// `Y(qd)^T s` when `qd` (through `qr_dd = qdd_d + Lambda de` and the
+    /// velocity terms) and `s` share the same noise (docs/control.md).
+    /// `dV/dt = -s^T K_s s + s^T (Y - Y_d) theta~`: stability is local, the
+    /// second term being of the order of the errors times `theta~`.
+    Desired,
+}
 
 /// The settings of [`AdaptiveComputedTorque`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,6 +79,8 @@ pub struct AdaptiveGains {
     pub sigma: f64,
     /// Dead zone: no adaptation while `|s|` (rad/s) is at most this. Default 0.
     pub dead_zone: f64,
+    /// Where the regressor is evaluated. Default [`RegressorState::Measured`].
+    pub regressor: RegressorState,
 }
 
 impl AdaptiveGains {
@@ -98,6 +120,7 @@ impl AdaptiveGains {
             theta_max: hi,
             sigma: 0.0,
             dead_zone: 0.0,
+            regressor: RegressorState::Measured,
         }
     }
 
@@ -257,7 +280,16 @@ impl AdaptiveComputedTorque {
         let tau = y * theta + self.k_sqrt.component_mul(&m0_a);
         let mut theta_rate = ParameterVector::zeros();
         if s.norm() > self.gains.dead_zone {
-            theta_rate += self.gains.gamma.component_mul(&(y.transpose() * s));
+            let y_s = match self.gains.regressor {
+                RegressorState::Measured => y.transpose() * s,
+                RegressorState::Desired => {
+                    let kd = KinematicsData::compute(&self.mech, &reference.q, &reference.qd)?;
+                    slotine_li_regressor(&self.mech, &kd, &reference.qd, &reference.qdd)?
+                        .transpose()
+                        * s
+                }
+            };
+            theta_rate += self.gains.gamma.component_mul(&y_s);
         }
         if self.gains.sigma > 0.0 {
             theta_rate -=
@@ -280,15 +312,18 @@ impl Controller for AdaptiveComputedTorque {
     fn step(&mut self, input: &ControlInput, dt: f64) -> Result<ControlOutput> {
         check_step(input, dt)?;
         let k = KinematicsData::compute(&self.mech, &input.q, &input.qd)?;
-        let law = self.law(&k, &input.reference, &self.theta)?;
+        let used = self.theta;
+        let law = self.law(&k, &input.reference, &used)?;
         // Explicit Euler over the period, then the projection onto the box
         // (the Gamma-metric projection, since Gamma is diagonal).
-        let next = self.theta + dt * law.theta_rate;
+        let next = used + dt * law.theta_rate;
         self.set_theta(&next);
-        // No PD gains: K_P, K_D only set Lambda and K.
+        // No PD gains: K_P, K_D only set Lambda and K. The estimate logged is
+        // the one the torque was computed with.
         Ok(ControlOutput {
             tau: law.tau,
             gains: None,
+            estimate: Some(used),
         })
     }
 }

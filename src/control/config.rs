@@ -25,7 +25,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use super::fuzzy_ct::check_shape;
 use super::{
     AdaptiveComputedTorque, AdaptiveGains, ComputedTorque, Controller, FuzzyComputedTorque,
-    FuzzyGains, Pid, PidGains,
+    FuzzyGains, Pid, PidGains, RegressorState,
 };
 use crate::dynamics::Dynamics;
 use crate::dynamics::regressor::{LumpedParameters, N_PARAMETERS, ParameterVector};
@@ -326,7 +326,8 @@ impl ParameterValues {
 /// parameters (1/s^2, 1/s; `kd^2 >= 4 kp`); `gamma`, `theta_min`,
 /// `theta_max` override the defaults per parameter; `sigma` (1/s) is the
 /// leakage to the nominal estimate, `dead_zone` (rad/s) the size of `s`
-/// below which nothing adapts.
+/// below which nothing adapts; `regressor` is `"measured"` (Slotine-Li) or
+/// `"desired"` (Sadegh-Horowitz's desired compensation).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptiveComputedTorqueConfig {
@@ -337,6 +338,7 @@ pub struct AdaptiveComputedTorqueConfig {
     pub theta_max: ParameterValues,
     pub sigma: f64,
     pub dead_zone: f64,
+    pub regressor: RegressorState,
 }
 
 impl Default for AdaptiveComputedTorqueConfig {
@@ -349,6 +351,7 @@ impl Default for AdaptiveComputedTorqueConfig {
             theta_max: ParameterValues::default(),
             sigma: 0.0,
             dead_zone: 0.0,
+            regressor: RegressorState::Measured,
         }
     }
 }
@@ -365,6 +368,7 @@ impl AdaptiveComputedTorqueConfig {
         g.theta_max = self.theta_max.apply(&g.theta_max);
         g.sigma = self.sigma;
         g.dead_zone = self.dead_zone;
+        g.regressor = self.regressor;
         g
     }
 }

@@ -14,7 +14,7 @@ pub mod error_dynamics;
 mod fuzzy_ct;
 mod pid;
 
-pub use adaptive::{AdaptiveComputedTorque, AdaptiveGains, AdaptiveLaw};
+pub use adaptive::{AdaptiveComputedTorque, AdaptiveGains, AdaptiveLaw, RegressorState};
 pub use computed_torque::ComputedTorque;
 pub use config::ControllerConfig;
 pub use fuzzy_ct::{FuzzyComputedTorque, FuzzyGains};
@@ -23,6 +23,7 @@ pub use pid::{Pid, PidGains};
 use nalgebra::Vector3;
 
 use crate::dynamics::DynamicsTerms;
+use crate::dynamics::regressor::ParameterVector;
 use crate::error::{Error, Result, ensure_finite};
 use crate::trajectory::JointPoint;
 
@@ -66,7 +67,8 @@ pub struct PdGains {
 }
 
 /// What a controller commands for the next sampling period, with the gains it
-/// used when it has PD gains to report.
+/// used when it has PD gains to report and the parameter estimate it used
+/// when it adapts one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlOutput {
     /// Commanded joint torques, N m (before any actuator limit).
@@ -74,6 +76,11 @@ pub struct ControlOutput {
     /// The PD gains used at this step; `None` for a law that has none (the
     /// log then leaves its gain columns empty).
     pub gains: Option<PdGains>,
+    /// The lumped parameters `theta^` the torque was computed with, in the
+    /// order of [`crate::dynamics::regressor::PARAMETER_NAMES`]; `None` for a
+    /// law that adapts nothing (the log then has no `theta_*` columns). A
+    /// fixed-size value: carrying it allocates nothing.
+    pub estimate: Option<ParameterVector>,
 }
 
 impl ControlOutput {
@@ -83,6 +90,7 @@ impl ControlOutput {
         ControlOutput {
             tau,
             gains: Some(PdGains { kp, kd }),
+            estimate: None,
         }
     }
 }

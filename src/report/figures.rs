@@ -8,6 +8,7 @@
 
 use std::path::Path;
 
+use crate::dynamics::regressor::{PARAMETER_NAMES, ParameterVector};
 use crate::error::Result;
 
 use super::plot::{Figure, Mark, Panel, Series, save_figure};
@@ -208,6 +209,97 @@ pub fn gains(rows: &[LogRow], who: &str, derivative: bool, unit: &str) -> Figure
             ),
         ],
     )
+}
+
+/// The parameter estimate of an adaptive controller over the run (the
+/// `theta_*` columns of `timeseries.csv`): the platform body's mass and its
+/// first moment `h = m c`, each with the plant's true value dashed when
+/// `truth` is given (both are exact for either plant model: gravity sees
+/// the driven links as two halves at their ends), and the other adapted
+/// parameters relative to their initial (nominal) value. `None` when the
+/// run has no estimate.
+pub fn estimate(rows: &[LogRow], who: &str, truth: Option<&ParameterVector>) -> Option<Figure> {
+    let start = rows.iter().find_map(|r| r.estimate)?;
+    let th = |r: &LogRow, j: usize| r.estimate.map_or(f64::NAN, |t| t[j]);
+    let constant = |label: String, v: f64| Series {
+        label,
+        x: vec![rows[0].t, rows[rows.len() - 1].t],
+        y: vec![v, v],
+        dashed: true,
+    };
+    let mut mass = vec![series("estimate m^", rows, |r| th(r, 2) * 1e3, false)];
+    let mut moment: Vec<Series> = (0..3)
+        .map(|k| {
+            series(
+                format!("estimate h^_{}", AXES[k]),
+                rows,
+                move |r| th(r, 3 + k) * 1e6,
+                false,
+            )
+        })
+        .collect();
+    if let Some(t) = truth {
+        mass.push(constant(format!("plant: {:.2} g", t[2] * 1e3), t[2] * 1e3));
+        for k in 0..3 {
+            moment.push(constant(
+                format!("plant h_{}: {:.1} g mm", AXES[k], t[3 + k] * 1e6),
+                t[3 + k] * 1e6,
+            ));
+        }
+    }
+    // The rest, relative to where it started (the nominal estimate), for
+    // those that start away from zero and move.
+    let others: Vec<Series> = [0usize, 1, 6, 7, 8, 9, 10, 11]
+        .into_iter()
+        .filter(|&j| start[j] != 0.0 && rows.iter().any(|r| th(r, j) != start[j]))
+        .map(|j| {
+            series(
+                format!("{} / nominal", PARAMETER_NAMES[j].0),
+                rows,
+                move |r| th(r, j) / start[j],
+                false,
+            )
+        })
+        .collect();
+    let mut panels = vec![
+        panel(
+            "platform body mass m (platform, driven-link halves, payload)",
+            "mass [g]",
+            mass,
+        ),
+        panel(
+            "first moment h = m c of the platform body",
+            "h [g mm]",
+            moment,
+        ),
+    ];
+    if !others.is_empty() {
+        panels.push(panel(
+            "the other adapted parameters, relative to nominal",
+            "estimate / nominal [-]",
+            others,
+        ));
+    }
+    Some(figure(format!("Parameter estimate, {who}"), panels))
+}
+
+/// Writes the estimate figure (`estimate.png`, `.svg`) of a run whose
+/// controller adapts one, with the plant's values `truth`; returns its stem,
+/// or `None` (nothing written) for a run without an estimate.
+pub fn write_estimate_figure(
+    dir: &Path,
+    rows: &[LogRow],
+    who: &str,
+    truth: Option<&ParameterVector>,
+    stop: Option<(f64, &str)>,
+) -> Result<Option<&'static str>> {
+    match estimate(rows, who, truth) {
+        Some(fig) => {
+            save_figure(&mark_stop(fig, stop), dir, "estimate")?;
+            Ok(Some("estimate"))
+        }
+        None => Ok(None),
+    }
 }
 
 /// Writes the figures of a run into `dir`: tracking and tracking error, and

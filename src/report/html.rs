@@ -28,6 +28,7 @@ use serde_json::{Value, json};
 use super::output::atomic_write;
 use super::run::summary_json;
 use crate::control::PdGains;
+use crate::dynamics::regressor::ParameterVector;
 use crate::kinematics::workspace::WorkspaceSample;
 use crate::kinematics::{forward_kinematics, spherical_joints};
 use crate::mechanism::Mechanism;
@@ -638,6 +639,10 @@ pub fn parse_timeseries(text: &str) -> Result<Vec<LogRow>> {
     let (q_meas, dq_meas) = (per_joint("q_meas")?, per_joint("dq_meas")?);
     let (p_ref, p) = (axes("p_ref")?, axes("p")?);
     let (task_error, saturated) = (col("task_error")?, col("saturated")?);
+    // An adaptive controller's estimate, when the file has its columns.
+    let theta_cols: Option<Vec<usize>> = super::run::estimate_columns()
+        .map(|c| header.iter().position(|h| *h == c))
+        .collect();
     let mut rows = Vec::new();
     for (n, line) in lines.enumerate() {
         if line.is_empty() {
@@ -673,6 +678,16 @@ pub fn parse_timeseries(text: &str) -> Result<Vec<LogRow>> {
                 kd: v3(kd_col)?,
             })
         };
+        let estimate = match &theta_cols {
+            Some(cols) if !fields[cols[0]].is_empty() => {
+                let mut theta = ParameterVector::zeros();
+                for (j, &c) in cols.iter().enumerate() {
+                    theta[j] = num(c)?;
+                }
+                Some(theta)
+            }
+            _ => None,
+        };
         rows.push(LogRow {
             t: num(t)?,
             q_ref: v3(q_ref)?,
@@ -681,6 +696,7 @@ pub fn parse_timeseries(text: &str) -> Result<Vec<LogRow>> {
             qd: v3(dq)?,
             tau: v3(tau)?,
             gains,
+            estimate,
             p_ref: v3(p_ref)?,
             p: v3(p)?,
             task_error: num(task_error)?,

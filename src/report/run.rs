@@ -5,6 +5,9 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
+use crate::dynamics::regressor::{
+    LumpedParameters, N_PARAMETERS, PARAMETER_NAMES, ParameterVector,
+};
 use crate::error::{IoContext as _, Result};
 use crate::scenario::{RunOutput, Scenario};
 use crate::sim::{Metrics, Outcome, SimResult};
@@ -36,12 +39,33 @@ pub fn timeseries_header() -> String {
     cols.join(",")
 }
 
+/// The columns of an adaptive controller's estimate, appended to
+/// [`timeseries_header`] when the controller reports one: `theta_<name>`
+/// in the order (and with the units) of
+/// [`crate::dynamics::regressor::PARAMETER_NAMES`].
+pub fn estimate_columns() -> impl Iterator<Item = String> {
+    PARAMETER_NAMES
+        .iter()
+        .map(|(name, _)| format!("theta_{name}"))
+}
+
 /// `timeseries.csv`: one row per control step, SI units, every number at full
 /// precision (shortest round-trip formatting, byte for byte what Rust's `{}`
-/// prints: plain decimal notation, no exponent, no trailing `.0`).
+/// prints: plain decimal notation, no exponent, no trailing `.0`). The
+/// columns are [`timeseries_header`]'s, followed by [`estimate_columns`]
+/// when the controller adapts a parameter estimate (empty on a row that has
+/// none), and only then.
 pub fn timeseries_csv(result: &SimResult) -> String {
-    let mut out = String::with_capacity(result.rows.len() * 700 + 512);
+    let estimates = result.rows.iter().any(|r| r.estimate.is_some());
+    let per_row = if estimates { 1000 } else { 700 };
+    let mut out = String::with_capacity(result.rows.len() * per_row + 768);
     out.push_str(&timeseries_header());
+    if estimates {
+        for c in estimate_columns() {
+            out.push(',');
+            out.push_str(&c);
+        }
+    }
     out.push('\n');
     let mut buf = ryu::Buffer::new();
     let buf = &mut buf;
@@ -79,7 +103,14 @@ pub fn timeseries_csv(result: &SimResult) -> String {
             num(&mut out, buf, r.q_measured[i]);
             num(&mut out, buf, r.qd_measured[i]);
         }
-        out.push_str(if r.saturated { ",1\n" } else { ",0\n" });
+        out.push_str(if r.saturated { ",1" } else { ",0" });
+        if estimates {
+            match &r.estimate {
+                Some(theta) => theta.iter().for_each(|&v| num(&mut out, buf, v)),
+                None => (0..N_PARAMETERS).for_each(|_| out.push(',')),
+            }
+        }
+        out.push('\n');
     }
     out
 }
@@ -210,6 +241,18 @@ pub fn summary_json(name: &str, controller: &str, result: &SimResult, metrics: &
     v
 }
 
+/// The lumped parameters of the scenario's plant (payload included), what an
+/// adaptive controller's estimate is drawn against. The mass and first
+/// moment are exact for either plant model; the inertias are the lumping's.
+pub fn plant_parameters(scenario: &Scenario) -> Result<ParameterVector> {
+    let mech = scenario.plant_mechanism()?;
+    let mut p = LumpedParameters::of_mechanism(&mech);
+    if let Some(load) = mech.payload() {
+        p = p.with_payload(load);
+    }
+    Ok(p.to_vector())
+}
+
 /// Writes one run's files into `dir` (a folder that is still being staged):
 /// `scenario.toml` (the resolved scenario), `timeseries.csv`, `summary.json`
 /// and, with `figures`, the run's figures.
@@ -238,6 +281,8 @@ pub fn write_run_files(
             Outcome::Completed => None,
         };
         super::figures::write_run_figures(dir, &out.result.rows, &who, out.gain_units, stop)?;
+        let truth = plant_parameters(scenario)?;
+        super::figures::write_estimate_figure(dir, &out.result.rows, &who, Some(&truth), stop)?;
     }
     Ok(())
 }

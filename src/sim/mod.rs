@@ -63,6 +63,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::control::PdGains;
+use crate::dynamics::regressor::ParameterVector;
 use crate::error::{Error, Result};
 
 /// A number for a message: plain when it reads well (`0.001`, `5`, `1000`),
@@ -216,6 +217,9 @@ pub struct LogRow {
     pub tau: Vector3<f64>,
     /// The PD gains the controller used at this step, if it reports any.
     pub gains: Option<PdGains>,
+    /// The parameter estimate the controller used at this step, if it adapts
+    /// one (`theta_*` columns of `timeseries.csv`).
+    pub estimate: Option<ParameterVector>,
     pub p_ref: Vector3<f64>,
     pub p: Vector3<f64>,
     /// `|p_ref - p|`, m.

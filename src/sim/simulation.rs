@@ -252,6 +252,7 @@ where
             qd,
             tau,
             gains: command.gains,
+            estimate: command.estimate,
             p_ref,
             p: pose.position,
             task_error: (p_ref - pose.position).norm(),
@@ -437,8 +438,9 @@ where
 
 /// Most control steps a run may have: `duration x control_rate` above this is
 /// refused before anything is allocated. The log holds one [`LogRow`] (under
-/// 300 bytes) per step and `timeseries.csv` about 600 bytes, so a run at the
-/// bound needs about 0.3 GB for its log and 0.6 GB for its CSV.
+/// 400 bytes) per step and `timeseries.csv` about 600 bytes (about 850 with
+/// an adaptive controller's estimate), so a run at the bound needs about
+/// 0.4 GB for its log and 0.6 to 0.85 GB for its CSV.
 pub const MAX_CONTROL_STEPS: f64 = 1e6;
 
 /// The control periods of a run of `duration` seconds at `control_rate` Hz
