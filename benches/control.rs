@@ -102,3 +102,26 @@ fn fuzzy_tuning_only(b: divan::Bencher) {
     let (e, de) = (inp.position_error(), inp.velocity_error());
     b.bench_local(|| fz.tuned_gains(black_box(&e), black_box(&de)).unwrap());
 }
+
+/// Adaptive computed torque (Slotine-Li) on the lumped model as `Y theta`,
+/// with the default adaptation gains (target <= 1 us).
+#[divan::bench]
+fn adaptive_ct(b: divan::Bencher) {
+    adaptive(b, spw::control::RegressorState::Measured);
+}
+
+/// The same with the adaptation's regressor at the reference (one more
+/// regressor evaluation).
+#[divan::bench]
+fn adaptive_ct_desired(b: divan::Bencher) {
+    adaptive(b, spw::control::RegressorState::Desired);
+}
+
+fn adaptive(b: divan::Bencher, regressor: spw::control::RegressorState) {
+    use spw::control::{AdaptiveComputedTorque, AdaptiveGains};
+    use spw::dynamics::regressor::LumpedParameters;
+    let mech = Mechanism::default();
+    let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&mech));
+    gains.regressor = regressor;
+    run(b, AdaptiveComputedTorque::new(mech, gains).unwrap());
+}

@@ -25,7 +25,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use super::fuzzy_ct::check_shape;
 use super::{
     AdaptiveComputedTorque, AdaptiveGains, ComputedTorque, Controller, FuzzyComputedTorque,
-    FuzzyGains, Pid, PidGains, RegressorState,
+    FuzzyGains, IntegralAction, Pid, PidGains, RegressorState,
 };
 use crate::dynamics::Dynamics;
 use crate::dynamics::regressor::{LumpedParameters, N_PARAMETERS, ParameterVector};
@@ -169,12 +169,20 @@ impl PidConfig {
     }
 }
 
-/// `kind = "computed_torque"`. Gains in 1/s^2 and 1/s.
+/// `kind = "computed_torque"`. Gains in 1/s^2 and 1/s; the optional
+/// integral gain `ki` in 1/s^3 with its anti-windup `torque_limit`, N m
+/// (src/control/integral.rs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ComputedTorqueConfig {
     pub kp: JointValues,
     pub kd: JointValues,
+    /// `K_I`, 1/s^3. Absent: no integral action (eq. 34 exactly).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ki: Option<JointValues>,
+    /// Conditional integration at this torque, N m. Absent: never frozen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque_limit: Option<JointValues>,
 }
 
 impl Default for ComputedTorqueConfig {
@@ -182,7 +190,17 @@ impl Default for ComputedTorqueConfig {
         ComputedTorqueConfig {
             kp: JointValues::splat(ComputedTorque::DEFAULT_KP),
             kd: JointValues::splat(ComputedTorque::DEFAULT_KD),
+            ki: None,
+            torque_limit: None,
         }
+    }
+}
+
+/// The integral action of the keys `ki`, `torque_limit`.
+fn integral_action(ki: &Option<JointValues>, limit: &Option<JointValues>) -> IntegralAction {
+    IntegralAction {
+        ki: ki.map_or(Vector3::zeros(), JointValues::to_vector),
+        torque_limit: limit.map(JointValues::to_vector),
     }
 }
 
@@ -209,6 +227,12 @@ pub struct FuzzyComputedTorqueConfig {
     /// Sample points of a Mamdani output's defuzzification: 101 (default) as
     /// MATLAB's `evalfis`, 0 for the exact continuous result.
     pub samples: usize,
+    /// `K_I`, 1/s^3. Absent: no integral action.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ki: Option<JointValues>,
+    /// Conditional integration at this torque, N m. Absent: never frozen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque_limit: Option<JointValues>,
 }
 
 impl Default for FuzzyComputedTorqueConfig {
@@ -224,6 +248,8 @@ impl Default for FuzzyComputedTorqueConfig {
             gain_floor: g.gain_floor,
             fis: None,
             samples: MATLAB_SAMPLES,
+            ki: None,
+            torque_limit: None,
         }
     }
 }
@@ -435,12 +461,16 @@ impl ControllerConfig {
         match self {
             ControllerConfig::Pid(c) => c.gains().validate(),
             ControllerConfig::ComputedTorque(c) => {
-                ComputedTorque::check_gains(&c.kp.to_vector(), &c.kd.to_vector())
+                let (kp, kd) = (c.kp.to_vector(), c.kd.to_vector());
+                ComputedTorque::check_gains(&kp, &kd)
+                    .and_then(|()| integral_action(&c.ki, &c.torque_limit).validate(&kp, &kd))
             }
-            ControllerConfig::FuzzyComputedTorque(c) => c
-                .gains()
-                .validate()
-                .and_then(|()| Resolution::from_samples(c.samples).map(|_| ())),
+            ControllerConfig::FuzzyComputedTorque(c) => {
+                let g = c.gains();
+                g.validate()
+                    .and_then(|()| Resolution::from_samples(c.samples).map(|_| ()))
+                    .and_then(|()| integral_action(&c.ki, &c.torque_limit).validate(&g.kp0, &g.kd0))
+            }
             ControllerConfig::AdaptiveComputedTorque(c) => {
                 // The box is checked against the nominal when the estimate is known.
                 c.gains(&Mechanism::default())
@@ -484,11 +514,16 @@ impl ControllerConfig {
             }
             ControllerConfig::ComputedTorque(c) => Box::new(
                 ComputedTorque::new(estimate, c.kp.to_vector(), c.kd.to_vector())
+                    .and_then(|ct| ct.with_integral(integral_action(&c.ki, &c.torque_limit)))
                     .map_err(in_table)?,
             ),
             ControllerConfig::FuzzyComputedTorque(c) => {
                 let system = Arc::new(c.compile_system(base_dir)?);
-                Box::new(FuzzyComputedTorque::new(estimate, system, c.gains()).map_err(in_table)?)
+                Box::new(
+                    FuzzyComputedTorque::new(estimate, system, c.gains())
+                        .and_then(|f| f.with_integral(integral_action(&c.ki, &c.torque_limit)))
+                        .map_err(in_table)?,
+                )
             }
             ControllerConfig::AdaptiveComputedTorque(c) => {
                 let mech = estimate.mechanism().clone();

@@ -6,7 +6,8 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 
 use super::{
-    ControlInput, ControlOutput, Controller, check_per_joint, check_step, computed_torque_law,
+    ControlInput, ControlOutput, Controller, IntegralAction, check_per_joint, check_step,
+    computed_torque_law, computed_torque_law_integral,
 };
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
@@ -84,7 +85,8 @@ impl FuzzyGains {
 ///
 /// then the computed-torque law of eq. 34 with those gains. The same
 /// compiled system serves all three joints; the reported `kp`, `kd` are the
-/// gains used.
+/// gains used. With [`Self::with_integral`] the outer loop gains `K_I z` as
+/// in [`super::ComputedTorque::with_integral`].
 pub struct FuzzyComputedTorque {
     estimate: Arc<dyn Dynamics>,
     system: Arc<CompiledSystem>,
@@ -92,6 +94,8 @@ pub struct FuzzyComputedTorque {
     gains: FuzzyGains,
     e_range: [f64; 2],
     ec_range: [f64; 2],
+    integral: IntegralAction,
+    z: Vector3<f64>,
 }
 
 impl FuzzyComputedTorque {
@@ -112,7 +116,23 @@ impl FuzzyComputedTorque {
             estimate,
             system,
             gains,
+            integral: IntegralAction::default(),
+            z: Vector3::zeros(),
         })
+    }
+
+    /// Adds integral action. `K_I` must be below `K_P0 K_D0` on every joint
+    /// (the Routh-Hurwitz bound at the base gains; the tuned gains must keep
+    /// `K_P K_D > K_I` too: with the default system and scalings their
+    /// product is at least 351 x 27.8 = 9,770 1/s^3, docs/control.md).
+    pub fn with_integral(mut self, integral: IntegralAction) -> Result<Self> {
+        integral.validate(&self.gains.kp0, &self.gains.kd0)?;
+        self.integral = integral;
+        Ok(self)
+    }
+
+    pub fn integral_action(&self) -> &IntegralAction {
+        &self.integral
     }
 
     /// The default self-tuning system (docs/control.md), defuzzified as
@@ -177,21 +197,32 @@ impl Controller for FuzzyComputedTorque {
         "fuzzy CT-PD"
     }
 
-    /// The law has no state (the workspace is scratch).
-    fn reset(&mut self) {}
+    /// Forgets the integral (the workspace is scratch).
+    fn reset(&mut self) {
+        self.z = Vector3::zeros();
+    }
 
     fn step(&mut self, input: &ControlInput, dt: f64) -> Result<ControlOutput> {
         check_step(input, dt)?;
         let (_, terms) = self.estimate.evaluate(&input.q, &input.qd)?;
         let (kp, kd) = self.tuned_gains(&input.position_error(), &input.velocity_error())?;
-        Ok(ControlOutput::with_gains(
-            computed_torque_law(&terms, input, &kp, &kd),
-            kp,
-            kd,
-        ))
+        let tau = if self.integral.is_active() {
+            let ki = self.integral.ki;
+            let (z, tau) = self
+                .integral
+                .step(&self.z, &input.position_error(), dt, |z| {
+                    computed_torque_law_integral(&terms, input, &kp, &kd, &ki.component_mul(z))
+                });
+            self.z = z;
+            tau
+        } else {
+            computed_torque_law(&terms, input, &kp, &kd)
+        };
+        Ok(ControlOutput::with_gains(tau, kp, kd))
     }
 
+    /// Without integral action the law depends on the sample only.
     fn is_stateless(&self) -> bool {
-        true
+        !self.integral.is_active()
     }
 }

@@ -12,12 +12,14 @@ mod computed_torque;
 pub mod config;
 pub mod error_dynamics;
 mod fuzzy_ct;
+mod integral;
 mod pid;
 
 pub use adaptive::{AdaptiveComputedTorque, AdaptiveGains, AdaptiveLaw, RegressorState};
 pub use computed_torque::ComputedTorque;
 pub use config::ControllerConfig;
 pub use fuzzy_ct::{FuzzyComputedTorque, FuzzyGains};
+pub use integral::IntegralAction;
 pub use pid::{Pid, PidGains};
 
 use nalgebra::Vector3;
@@ -148,6 +150,23 @@ pub(crate) fn computed_torque_law(
     let u = input.reference.qdd
         + kd.component_mul(&input.velocity_error())
         + kp.component_mul(&input.position_error());
+    terms.inverse_dynamics(&u)
+}
+
+/// [`computed_torque_law`] with the integral term `K_I z` added to the
+/// outer-loop command (src/control/integral.rs).
+#[inline]
+pub(crate) fn computed_torque_law_integral(
+    terms: &DynamicsTerms,
+    input: &ControlInput,
+    kp: &Vector3<f64>,
+    kd: &Vector3<f64>,
+    ki_z: &Vector3<f64>,
+) -> Vector3<f64> {
+    let u = input.reference.qdd
+        + kd.component_mul(&input.velocity_error())
+        + kp.component_mul(&input.position_error())
+        + ki_z;
     terms.inverse_dynamics(&u)
 }
 

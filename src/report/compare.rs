@@ -53,7 +53,11 @@ pub fn variants(base: &Scenario) -> Result<Vec<Variant>> {
         _ => None,
     };
     let pd = ControllerConfig::ComputedTorque(match pd_gains {
-        Some((kp, kd)) => ComputedTorqueConfig { kp, kd },
+        Some((kp, kd)) => ComputedTorqueConfig {
+            kp,
+            kd,
+            ..Default::default()
+        },
         None => ComputedTorqueConfig::default(),
     });
     let fuzzy = match &base.controller {

@@ -97,3 +97,42 @@ fn fuzzy_computed_torque_step_allocates_nothing() {
     .unwrap();
     assert_eq!(count_steps(&mut fz_exact, &inputs), 0);
 }
+
+#[test]
+fn adaptive_computed_torque_step_allocates_nothing() {
+    use spw::control::{AdaptiveComputedTorque, AdaptiveGains, RegressorState};
+    use spw::dynamics::regressor::LumpedParameters;
+    let inputs = inputs();
+    let mech = Mechanism::default();
+    let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&mech));
+    // Every branch of the law: leakage and a dead zone that some steps pass.
+    gains.sigma = 0.1;
+    gains.dead_zone = 0.05;
+    for regressor in [RegressorState::Measured, RegressorState::Desired] {
+        gains.regressor = regressor;
+        let mut ad = AdaptiveComputedTorque::new(mech.clone(), gains).unwrap();
+        assert_eq!(count_steps(&mut ad, &inputs), 0, "{regressor:?}");
+        // The estimate travels with the command, by value.
+        assert!(ad.step(&inputs[1], 1e-3).unwrap().estimate.is_some());
+    }
+}
+
+#[test]
+fn computed_torque_steps_with_integral_action_allocate_nothing() {
+    use spw::control::IntegralAction;
+    let inputs = inputs();
+    let action = IntegralAction {
+        ki: Vector3::repeat(2000.0),
+        // Low enough that some steps freeze the integral.
+        torque_limit: Some(Vector3::repeat(0.07)),
+    };
+    let mut ct = ComputedTorque::with_default_gains(lumped())
+        .with_integral(action)
+        .unwrap();
+    assert_eq!(count_steps(&mut ct, &inputs), 0);
+    let mut fz = FuzzyComputedTorque::with_defaults(lumped())
+        .unwrap()
+        .with_integral(action)
+        .unwrap();
+    assert_eq!(count_steps(&mut fz, &inputs), 0);
+}

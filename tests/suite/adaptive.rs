@@ -262,3 +262,229 @@ fn lambda_and_k_reproduce_the_pd_error_equation() {
     assert_eq!(c.theta(), c.nominal());
     assert_eq!(c.name(), "adaptive CT");
 }
+
+/// The paper's machine carrying 25 g off centre, followed along a tilted
+/// circle for `duration` s under adaptive computed torque (legs known, the
+/// platform body adapting), with `sensors` and `regressor` as given.
+fn payload_scenario(duration: f64, sensors: &str, regressor: &str) -> spw::scenario::Scenario {
+    let text = format!(
+        r#"
+name = "adaptive-payload"
+[plant]
+payload_mass = 0.025
+payload_offset = [0.004, -0.003, 0.01]
+[trajectory]
+kind = "circle"
+centre = [0.005, -0.004, 0.1]
+radius = 0.02
+normal = [1.0, 2.0, 3.0]
+rate = 2.5
+phase = 0.7
+duration = {duration}
+ramp = 0.6
+[controller]
+kind = "adaptive_computed_torque"
+regressor = "{regressor}"
+gamma = {{ joint_inertia = 0, master_moment = 0 }}
+[sim.integrator]
+kind = "rk4"
+step = 0.001
+[sim.sensors]
+{sensors}
+"#
+    );
+    spw::scenario::Scenario::from_toml_str(&text, std::path::Path::new(".")).unwrap()
+}
+
+const REAL_SENSORS: &str =
+    "encoder_counts = 4096\nangle_noise = 1e-4\nvelocity = \"difference\"\nseed = 3";
+
+#[test]
+fn with_quantized_noisy_angles_and_differenced_rates_theta_stays_bounded_and_near_the_truth_for_60_s()
+ {
+    let scenario = payload_scenario(60.0, REAL_SENSORS, "desired");
+    let truth = spw::report::run::plant_parameters(&scenario).unwrap();
+    let nominal =
+        LumpedParameters::of_mechanism(&scenario.estimate_mechanism().unwrap()).to_vector();
+    let gains = match &scenario.controller {
+        spw::control::ControllerConfig::AdaptiveComputedTorque(c) => {
+            c.gains(&scenario.estimate_mechanism().unwrap())
+        }
+        _ => unreachable!(),
+    };
+    let out = scenario.run(&mut |_| {}).unwrap();
+    assert_eq!(out.result.outcome, spw::sim::Outcome::Completed);
+    assert_eq!(out.result.rows.len(), 60_001);
+    assert_eq!(out.result.saturated_steps, 0);
+    let mut worst_mass: f64 = 0.0;
+    for r in &out.result.rows {
+        let th = r
+            .estimate
+            .expect("an adaptive controller logs its estimate");
+        for j in 0..th.len() {
+            assert!(th[j].is_finite(), "t = {}: theta[{j}] = {}", r.t, th[j]);
+            // Bounded away from the box: the projection never acts.
+            let span = gains.theta_max[j] - gains.theta_min[j];
+            if gains.gamma[j] > 0.0 {
+                assert!(
+                    th[j] > gains.theta_min[j] + 1e-3 * span
+                        && th[j] < gains.theta_max[j] - 1e-3 * span,
+                    "t = {}: theta[{j}] = {} at its bound [{}, {}]",
+                    r.t,
+                    th[j],
+                    gains.theta_min[j],
+                    gains.theta_max[j]
+                );
+            } else {
+                assert_eq!(th[j], nominal[j]);
+            }
+        }
+        if r.t >= 5.0 {
+            worst_mass = worst_mass.max((th[2] - truth[2]).abs() / truth[2]);
+        }
+    }
+    // The mass is learnt to 1 % from 5 s on and held for the rest of the
+    // minute, through quantization noise of about 1 rad/s in the rates.
+    assert!(
+        worst_mass < 0.01,
+        "mass off by up to {:.3} %",
+        worst_mass * 100.0
+    );
+    let late: Vec<f64> = out
+        .result
+        .rows
+        .iter()
+        .filter(|r| r.t >= 50.0)
+        .map(|r| r.task_error)
+        .collect();
+    let rms = (late.iter().map(|e| e * e).sum::<f64>() / late.len() as f64).sqrt();
+    assert!(rms < 5e-5, "RMS task error over the last 10 s {rms:e} m");
+}
+
+#[test]
+fn with_differenced_rates_slotine_li_adaptation_is_biased_and_the_desired_regressor_is_not() {
+    // Slotine-Li's Y(q, qd, qr_d, qr_dd)^T s multiplies the rate noise in
+    // qr_dd = qdd_d + Lambda de by the same noise in s: a bias that drives
+    // the mass estimate away. The desired regressor carries no noise.
+    let mass_error = |regressor: &str| {
+        let scenario = payload_scenario(10.0, REAL_SENSORS, regressor);
+        let truth = spw::report::run::plant_parameters(&scenario).unwrap();
+        let out = scenario.run(&mut |_| {}).unwrap();
+        let last = out.result.rows.last().unwrap().estimate.unwrap();
+        (last[2] - truth[2]).abs() / truth[2]
+    };
+    let (measured, desired) = (mass_error("measured"), mass_error("desired"));
+    assert!(desired < 0.01, "desired regressor: mass off by {desired}");
+    assert!(
+        measured > 10.0 * desired,
+        "measured {measured} vs desired {desired}"
+    );
+}
+
+#[test]
+fn timeseries_has_theta_columns_for_the_adaptive_controller_only_and_its_figure_marks_the_plant() {
+    use spw::report::run::timeseries_csv;
+    let scenario = payload_scenario(2.0, "", "measured");
+    let out = scenario.run(&mut |_| {}).unwrap();
+    let csv = timeseries_csv(&out.result);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let base = spw::report::run::timeseries_header().split(',').count();
+    assert_eq!(header.len(), base + 12);
+    assert_eq!(header[base], "theta_joint_inertia");
+    assert_eq!(header[base + 2], "theta_platform_mass");
+    assert_eq!(header[base + 11], "theta_inertia_yz");
+    // Row k holds the estimate the torque of step k used, at full precision.
+    let row: Vec<&str> = csv.lines().nth(1001).unwrap().split(',').collect();
+    let logged = out.result.rows[1000].estimate.unwrap();
+    assert_eq!(row.len(), header.len());
+    for j in 0..12 {
+        assert_eq!(row[base + j].parse::<f64>().unwrap(), logged[j]);
+    }
+    // The first row is the nominal estimate.
+    let nominal =
+        LumpedParameters::of_mechanism(&scenario.estimate_mechanism().unwrap()).to_vector();
+    assert_eq!(out.result.rows[0].estimate.unwrap(), nominal);
+    // Read back as a run's log.
+    let back = spw::report::html::parse_timeseries(&csv).unwrap();
+    assert_eq!(back[1000].estimate, Some(logged));
+
+    // Another controller on the same scenario: no such columns.
+    let mut pd = scenario.clone();
+    pd.controller = spw::control::ControllerConfig::ComputedTorque(Default::default());
+    let csv_pd = timeseries_csv(&pd.run(&mut |_| {}).unwrap().result);
+    assert_eq!(csv_pd.lines().next().unwrap().split(',').count(), base);
+    assert!(!csv_pd.contains("theta_"));
+
+    // The estimate figure, with the plant's mass: 50 + 1.5 x 15 + 25 g.
+    let dir = std::env::temp_dir().join(format!("spw-adaptive-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let truth = spw::report::run::plant_parameters(&scenario).unwrap();
+    assert!((truth[2] - 0.0975).abs() < 1e-15);
+    let stem = spw::report::figures::write_estimate_figure(
+        &dir,
+        &out.result.rows,
+        "adaptive CT",
+        Some(&truth),
+        None,
+    )
+    .unwrap();
+    assert_eq!(stem, Some("estimate"));
+    let svg = std::fs::read_to_string(dir.join("estimate.svg")).unwrap();
+    for label in [
+        "Parameter estimate, adaptive CT",
+        "platform body mass",
+        "plant: 97.50 g",
+        "mass [g]",
+        "time t [s]",
+    ] {
+        assert!(svg.contains(label), "no `{label}` in the SVG");
+    }
+    assert!(std::fs::metadata(dir.join("estimate.png")).unwrap().len() > 10_000);
+    assert!(
+        spw::report::figures::write_estimate_figure(
+            &dir,
+            &pd.run(&mut |_| {}).unwrap().result.rows,
+            "PD",
+            None,
+            None
+        )
+        .unwrap()
+        .is_none()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_regressor_key_takes_measured_or_desired() {
+    use spw::control::{ControllerConfig, RegressorState};
+    let parse = |text: &str| -> Result<ControllerConfig, String> {
+        #[derive(serde::Deserialize)]
+        struct File {
+            controller: ControllerConfig,
+        }
+        toml::from_str::<File>(text)
+            .map(|f| f.controller)
+            .map_err(|e| e.to_string())
+    };
+    let c = parse("[controller]\nkind = \"adaptive_computed_torque\"\nregressor = \"desired\"\n")
+        .unwrap();
+    let ControllerConfig::AdaptiveComputedTorque(a) = &c else {
+        panic!("{c:?}")
+    };
+    assert_eq!(a.regressor, RegressorState::Desired);
+    assert_eq!(
+        a.gains(&Mechanism::default()).regressor,
+        RegressorState::Desired
+    );
+    let d = parse("[controller]\nkind = \"adaptive_computed_torque\"\n").unwrap();
+    let ControllerConfig::AdaptiveComputedTorque(a) = &d else {
+        panic!("{d:?}")
+    };
+    assert_eq!(a.regressor, RegressorState::Measured);
+    let e = parse("[controller]\nkind = \"adaptive_computed_torque\"\nregressor = \"actual\"\n")
+        .unwrap_err();
+    assert!(
+        e.contains("actual") && e.contains("measured") && e.contains("desired"),
+        "{e}"
+    );
+}

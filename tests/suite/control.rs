@@ -1001,3 +1001,251 @@ fn config_fuzzy_defaults_and_fis_files() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+// ---------------------------------------------------------------- integral action
+
+/// The closed loop held at `q0` with an exact estimate (the plant's own full
+/// model), a constant disturbance torque `d` and the command clipped at
+/// `limit`: RK4 at 1e-4 s, zero-order hold at 1 kHz, from `q0 + offset`.
+/// Returns the error `q0 - q` per step and the controller.
+fn hold_loop<C: Controller>(
+    mut c: C,
+    d: Vector3<f64>,
+    offset: Vector3<f64>,
+    limit: f64,
+    seconds: f64,
+) -> (Vec<Vector3<f64>>, C) {
+    let plant = FullModel::new(Mechanism::default());
+    let q0 = task_to_joint(
+        &Mechanism::default(),
+        &PaperTrajectory::default().task_point(1.0),
+        KNEE_OUT,
+    )
+    .unwrap()
+    .q;
+    let reference = JointPoint {
+        q: q0,
+        qd: Vector3::zeros(),
+        qdd: Vector3::zeros(),
+    };
+    let (mut q, mut qd) = (q0 + offset, Vector3::zeros());
+    let f = |q: &Vector3<f64>, qd: &Vector3<f64>, tau: &Vector3<f64>| {
+        plant.forward_dynamics(q, qd, &(tau + d)).unwrap()
+    };
+    let mut errors = Vec::new();
+    let h = 1e-4;
+    for k in 0..(seconds * 1000.0).round() as usize {
+        let input = ControlInput {
+            t: k as f64 * 1e-3,
+            reference,
+            q,
+            qd,
+        };
+        let tau = c
+            .step(&input, 1e-3)
+            .unwrap()
+            .tau
+            .map(|u| u.clamp(-limit, limit));
+        for _ in 0..10 {
+            let (a1, v1) = (f(&q, &qd, &tau), qd);
+            let (a2, v2) = (
+                f(&(q + h / 2.0 * v1), &(qd + h / 2.0 * a1), &tau),
+                qd + h / 2.0 * a1,
+            );
+            let (a3, v3) = (
+                f(&(q + h / 2.0 * v2), &(qd + h / 2.0 * a2), &tau),
+                qd + h / 2.0 * a2,
+            );
+            let (a4, v4) = (f(&(q + h * v3), &(qd + h * a3), &tau), qd + h * a3);
+            q += h / 6.0 * (v1 + 2.0 * v2 + 2.0 * v3 + v4);
+            qd += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+        }
+        errors.push(q0 - q);
+    }
+    (errors, c)
+}
+
+fn exact() -> Arc<dyn Dynamics> {
+    Arc::new(FullModel::new(Mechanism::default()))
+}
+
+#[test]
+fn integral_action_removes_the_steady_error_of_a_constant_disturbance_that_pd_keeps() {
+    use spw::control::IntegralAction;
+    let d = v(0.01, -0.008, 0.005);
+    let plant = FullModel::new(Mechanism::default());
+    // PD: at rest, 0 = M (K_P e) + d, so e = -M(q)^-1 d / K_P exactly.
+    let (e_pd, _) = hold_loop(
+        ComputedTorque::with_default_gains(exact()),
+        d,
+        v(0.01, 0.0, -0.01),
+        10.0,
+        8.0,
+    );
+    let e = *e_pd.last().unwrap();
+    let q_end = task_to_joint(
+        &Mechanism::default(),
+        &PaperTrajectory::default().task_point(1.0),
+        KNEE_OUT,
+    )
+    .unwrap()
+    .q - e;
+    let m = plant.mass_matrix(&q_end).unwrap();
+    let expected = -(m.try_inverse().unwrap() * d) / 400.0;
+    assert!(
+        (e - expected).norm() < 1e-9 * expected.norm(),
+        "PD steady error {e} vs {expected}"
+    );
+    assert!(
+        expected.norm() > 1e-3,
+        "the disturbance is felt: {expected}"
+    );
+    // With K_I = 2000 1/s^3 (< K_P K_D = 16000): no steady error, and the
+    // integral holds the disturbance, K_I z = -M^-1 d.
+    let ki = Vector3::repeat(2000.0);
+    let ct = ComputedTorque::with_default_gains(exact())
+        .with_integral(IntegralAction {
+            ki,
+            torque_limit: None,
+        })
+        .unwrap();
+    assert!(!ct.is_stateless());
+    let (e_pid, ct) = hold_loop(ct, d, v(0.01, 0.0, -0.01), 10.0, 8.0);
+    let e = *e_pid.last().unwrap();
+    assert!(e.norm() < 1e-10, "steady error with integral action {e}");
+    let held = -(m.try_inverse().unwrap() * d);
+    let z = ki.component_mul(&ct.integral());
+    assert!(
+        (z - held).norm() < 1e-6 * held.norm(),
+        "K_I z = {z} vs -M^-1 d = {held}"
+    );
+    // The same in the fuzzy self-tuning PD.
+    let fz = FuzzyComputedTorque::with_defaults(exact())
+        .unwrap()
+        .with_integral(IntegralAction {
+            ki,
+            torque_limit: None,
+        })
+        .unwrap();
+    let (e_fz, _) = hold_loop(fz, d, v(0.01, 0.0, -0.01), 10.0, 8.0);
+    assert!(
+        e_fz.last().unwrap().norm() < 1e-10,
+        "fuzzy: {}",
+        e_fz.last().unwrap()
+    );
+}
+
+#[test]
+fn an_integral_gain_at_or_beyond_kp_kd_is_refused_by_the_routh_hurwitz_bound() {
+    // s^3 + K_D s^2 + K_P s + K_I: Hurwitz only for K_I < K_P K_D (16000).
+    let e = parse("[controller]\nkind = \"computed_torque\"\nki = [2000, 16000, 2000]\n")
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`controller.ki`") && e.contains("joint 2") && e.contains("K_P K_D = 16000"),
+        "{e}"
+    );
+    let ok =
+        parse("[controller]\nkind = \"computed_torque\"\nki = 15999\ntorque_limit = 2\n").unwrap();
+    ok.validate().unwrap();
+    let built = ok.build(lumped_arc(), Path::new(".")).unwrap();
+    assert!(!built.is_stateless());
+    let e = parse("[controller]\nkind = \"fuzzy_computed_torque\"\nkp = 100\nki = 4000\n")
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`controller.ki`") && e.contains("K_P K_D = 4000"),
+        "{e}"
+    );
+    let e = parse("[controller]\nkind = \"computed_torque\"\nki = 100\ntorque_limit = 0\n")
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`controller.torque_limit`"), "{e}");
+    // Without `ki` the resolved config writes neither key: eq. 34 as before.
+    let text =
+        toml::to_string(&parse("[controller]\nkind = \"computed_torque\"\n").unwrap()).unwrap();
+    assert!(
+        !text.contains("ki") && !text.contains("torque_limit"),
+        "{text}"
+    );
+}
+
+#[test]
+fn conditional_integration_at_the_torque_limit_prevents_windup() {
+    use spw::control::IntegralAction;
+    // A large initial error against a limit just above what gravity needs:
+    // the command saturates for a while, and an integrator that keeps
+    // integrating overshoots and settles late.
+    let limit = 0.09;
+    let ki = Vector3::repeat(4000.0);
+    let run = |torque_limit: Option<Vector3<f64>>| {
+        let ct = ComputedTorque::with_default_gains(exact())
+            .with_integral(IntegralAction { ki, torque_limit })
+            .unwrap();
+        let (errors, ct) = hold_loop(ct, Vector3::zeros(), v(0.3, -0.3, 0.3), limit, 4.0);
+        let iae: f64 = errors.iter().map(|e| e.abs().sum() * 1e-3).sum();
+        (iae, errors.last().unwrap().norm(), ct.integral())
+    };
+    let (iae_windup, _, _) = run(None);
+    let (iae_held, last, z) = run(Some(Vector3::repeat(limit)));
+    assert!(last < 1e-6, "settles: {last}");
+    assert!(
+        z.norm() < 1e-6,
+        "no disturbance, so the integral returns to 0: {z}"
+    );
+    assert!(
+        iae_held < 0.8 * iae_windup,
+        "IAE {iae_held} with anti-windup, {iae_windup} without"
+    );
+}
+
+#[test]
+fn the_symmetric_rule_table_gives_the_same_gains_for_mirrored_errors_and_keeps_the_classic_half() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fis/self_tuning_pd_symmetric.fis");
+    let sym =
+        CompiledSystem::new(&spw::fuzzy::load_fis(&path).unwrap(), Resolution::default()).unwrap();
+    let classic = CompiledSystem::new(&default_self_tuning(), Resolution::default()).unwrap();
+    let (mut ws_s, mut ws_c) = (sym.workspace(), classic.workspace());
+    let eval = |c: &CompiledSystem, ws: &mut spw::fuzzy::Workspace, e: f64, ec: f64| {
+        let mut out = [0.0; 2];
+        c.evaluate(&[e, ec], &mut out, ws).unwrap();
+        out
+    };
+    for i in 0..=24 {
+        for j in 0..=24 {
+            let (e, ec) = (-3.0 + 0.25 * i as f64, -3.0 + 0.25 * j as f64);
+            let a = eval(&sym, &mut ws_s, e, ec);
+            let b = eval(&sym, &mut ws_s, -e, -ec);
+            assert!(
+                (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12,
+                "({e}, {ec}): {a:?} vs {b:?}"
+            );
+            if e <= -2.0 {
+                // Where only the rows NB, NM, NS fire, the classic table's.
+                let c = eval(&classic, &mut ws_c, e, ec);
+                assert!(
+                    (a[0] - c[0]).abs() < 1e-12 && (a[1] - c[1]).abs() < 1e-12,
+                    "({e}, {ec})"
+                );
+            }
+        }
+    }
+    // The classic table is not symmetric: a steady error of one sign lowers K_P.
+    let (p, n) = (
+        eval(&classic, &mut ws_c, 2.5, 0.0),
+        eval(&classic, &mut ws_c, -2.5, 0.0),
+    );
+    assert!(p[0] < 0.0 && n[0] > 0.0, "{p:?} {n:?}");
+    let s = eval(&sym, &mut ws_s, 2.5, 0.0);
+    assert!((s[0] - n[0]).abs() < 1e-12 && s[0] > 0.0);
+    // It builds as the fuzzy controller's system.
+    let c = parse("[controller]\nkind = \"fuzzy_computed_torque\"\nfis = \"fis/self_tuning_pd_symmetric.fis\"\n").unwrap();
+    c.build(lumped_arc(), Path::new(env!("CARGO_MANIFEST_DIR")))
+        .unwrap();
+}
