@@ -1009,11 +1009,23 @@ fn config_fuzzy_defaults_and_fis_files() {
 /// `limit`: RK4 at 1e-4 s, zero-order hold at 1 kHz, from `q0 + offset`.
 /// Returns the error `q0 - q` per step and the controller.
 fn hold_loop<C: Controller>(
+    c: C,
+    d: Vector3<f64>,
+    offset: Vector3<f64>,
+    limit: f64,
+    seconds: f64,
+) -> (Vec<Vector3<f64>>, C) {
+    hold_loop_probed(c, d, offset, limit, seconds, &mut |_| {})
+}
+
+/// [`hold_loop`], calling `probe` with the controller after every step.
+fn hold_loop_probed<C: Controller>(
     mut c: C,
     d: Vector3<f64>,
     offset: Vector3<f64>,
     limit: f64,
     seconds: f64,
+    probe: &mut dyn FnMut(&C),
 ) -> (Vec<Vector3<f64>>, C) {
     let plant = FullModel::new(Mechanism::default());
     let q0 = task_to_joint(
@@ -1046,6 +1058,7 @@ fn hold_loop<C: Controller>(
             .unwrap()
             .tau
             .map(|u| u.clamp(-limit, limit));
+        probe(&c);
         for _ in 0..10 {
             let (a1, v1) = (f(&q, &qd, &tau), qd);
             let (a2, v2) = (
@@ -1113,7 +1126,9 @@ fn integral_action_removes_the_steady_error_of_a_constant_disturbance_that_pd_ke
     let (e_pid, ct) = hold_loop(ct, d, v(0.01, 0.0, -0.01), 10.0, 8.0);
     let e = *e_pid.last().unwrap();
     assert!(e.norm() < 1e-10, "steady error with integral action {e}");
-    let held = -(m.try_inverse().unwrap() * d);
+    // At rest at q0: 0 = M(q0) K_I z + d.
+    let m0 = plant.mass_matrix(&(q_end + e_pd.last().unwrap())).unwrap();
+    let held = -(m0.try_inverse().unwrap() * d);
     let z = ki.component_mul(&ct.integral());
     assert!(
         (z - held).norm() < 1e-6 * held.norm(),
@@ -1171,7 +1186,7 @@ fn an_integral_gain_at_or_beyond_kp_kd_is_refused_by_the_routh_hurwitz_bound() {
     let text =
         toml::to_string(&parse("[controller]\nkind = \"computed_torque\"\n").unwrap()).unwrap();
     assert!(
-        !text.contains("ki") && !text.contains("torque_limit"),
+        !text.contains("ki =") && !text.contains("torque_limit"),
         "{text}"
     );
 }
@@ -1179,30 +1194,91 @@ fn an_integral_gain_at_or_beyond_kp_kd_is_refused_by_the_routh_hurwitz_bound() {
 #[test]
 fn conditional_integration_at_the_torque_limit_prevents_windup() {
     use spw::control::IntegralAction;
-    // A large initial error against a limit just above what gravity needs:
-    // the command saturates for a while, and an integrator that keeps
-    // integrating overshoots and settles late.
-    let limit = 0.09;
     let ki = Vector3::repeat(4000.0);
+    // One step at a large error: the command passes 0.05 N m in the
+    // direction of the error on every joint, so with the limit the integral
+    // holds, and without it it grows by e dt.
+    let mut inputs = input(
+        v(0.0, 0.0, 0.0),
+        v(0.0, 0.0, 0.0),
+        v(0.0, 0.0, 0.0),
+        v(0.0, 0.0, 0.0),
+    );
+    let r = task_to_joint(
+        &Mechanism::default(),
+        &PaperTrajectory::default().task_point(1.0),
+        KNEE_OUT,
+    )
+    .unwrap();
+    inputs.reference = r;
+    inputs.q = r.q - v(0.2, 0.2, 0.2);
+    inputs.qd = r.qd;
+    let step = |torque_limit: Option<Vector3<f64>>| {
+        let mut ct = ComputedTorque::with_default_gains(exact())
+            .with_integral(IntegralAction { ki, torque_limit })
+            .unwrap();
+        let tau = ct.step(&inputs, 1e-3).unwrap().tau;
+        (tau, ct.integral())
+    };
+    let (tau_free, z_free) = step(None);
+    assert!(tau_free.iter().all(|&t| t > 0.05), "{tau_free}");
+    assert!(
+        (z_free - v(0.2, 0.2, 0.2) * 1e-3).norm() < 1e-15,
+        "{z_free}"
+    );
+    let (tau_held, z_held) = step(Some(Vector3::repeat(0.05)));
+    assert_eq!(z_held, Vector3::zeros());
+    // The command is the law's with the held integral (here none).
+    let tau_pd = ComputedTorque::with_default_gains(exact())
+        .step(&inputs, 1e-3)
+        .unwrap()
+        .tau;
+    assert!((tau_held - tau_pd).norm() < 1e-15, "{tau_held} vs {tau_pd}");
+
+    // In the loop: a large initial error against a limit just above what
+    // gravity needs, so that the command saturates for a while; the loop
+    // settles either way.
+    let limit = 0.085;
     let run = |torque_limit: Option<Vector3<f64>>| {
         let ct = ComputedTorque::with_default_gains(exact())
             .with_integral(IntegralAction { ki, torque_limit })
             .unwrap();
-        let (errors, ct) = hold_loop(ct, Vector3::zeros(), v(0.3, -0.3, 0.3), limit, 4.0);
-        let iae: f64 = errors.iter().map(|e| e.abs().sum() * 1e-3).sum();
-        (iae, errors.last().unwrap().norm(), ct.integral())
+        let offset = v(0.3, -0.3, 0.3);
+        let mut z_peak: f64 = 0.0;
+        let (errors, ct) = hold_loop_probed(ct, Vector3::zeros(), offset, limit, 4.0, &mut |c| {
+            z_peak = z_peak.max(c.integral().amax())
+        });
+        // How far each joint goes past the set point, the worst joint.
+        let overshoot = (0..3)
+            .map(|i| {
+                errors
+                    .iter()
+                    .map(|e| (e[i] * offset[i].signum()).max(0.0))
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        (
+            overshoot,
+            z_peak,
+            errors.last().unwrap().norm(),
+            ct.integral(),
+        )
     };
-    let (iae_windup, _, _) = run(None);
-    let (iae_held, last, z) = run(Some(Vector3::repeat(limit)));
+    let (over_windup, z_windup, _, _) = run(None);
+    let (over_held, z_held, last, z) = run(Some(Vector3::repeat(limit)));
     assert!(last < 1e-6, "settles: {last}");
     assert!(
         z.norm() < 1e-6,
         "no disturbance, so the integral returns to 0: {z}"
     );
-    assert!(
-        iae_held < 0.8 * iae_windup,
-        "IAE {iae_held} with anti-windup, {iae_windup} without"
+    let msg = format!(
+        "overshoot {over_held} rad with anti-windup, {over_windup} rad without; \
+         peak |z| {z_held} and {z_windup} rad s"
     );
+    // The saturation here is short (the integral peaks after it, while the
+    // joints approach), so the gain is modest: the held integral peaks
+    // lower and the overshoot is no larger.
+    assert!(z_held < z_windup && over_held < over_windup, "{msg}");
 }
 
 #[test]
