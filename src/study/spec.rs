@@ -50,6 +50,9 @@ use crate::scenario::{Scenario, merge_tables};
 /// Most runs a study may have.
 pub const MAX_RUNS: usize = 1 << 32;
 
+/// Most values one `[[grid]]` axis may have (`count` of a range).
+pub const MAX_GRID_VALUES: usize = 1_000_000;
+
 /// `[report]`: what the summary and the figures show.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -537,6 +540,12 @@ impl Study {
                 ensure!(
                     n >= 2,
                     "{what}: count = {n}, a range needs at least 2 values"
+                );
+                // Checked before the values are made: a count near 2^32
+                // would ask for over 100 GB before check_size saw it.
+                ensure!(
+                    n <= MAX_GRID_VALUES,
+                    "{what}: count = {n}, a grid axis has at most {MAX_GRID_VALUES} values"
                 );
                 ensure!(
                     lo.is_finite() && hi.is_finite() && lo < hi,

@@ -8,5 +8,6 @@ mod kinematics;
 mod output;
 mod scenario;
 mod sim;
+mod study;
 mod trajectory;
 mod workspace;
