@@ -277,6 +277,7 @@ mod tests {
             qd: nalgebra::Vector3::zeros(),
             tau: nalgebra::Vector3::zeros(),
             gains: None,
+            estimate: None,
             p_ref: nalgebra::Vector3::zeros(),
             p: nalgebra::Vector3::zeros(),
             task_error: 0.0,
