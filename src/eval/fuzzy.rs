@@ -26,8 +26,10 @@ use crate::fuzzy::{
 /// The most compiled systems kept at once.
 pub const CACHE_ENTRIES: usize = 32;
 
-/// About the most memory the kept systems take, in bytes.
-pub const CACHE_BYTES: usize = 48 << 20;
+/// About the most memory the kept systems take, in bytes: with the binary
+/// and a system being compiled, `spw eval` stays well inside 100 MB of address
+/// space (48 MB left too little headroom under a 100 MB `ulimit -v`).
+pub const CACHE_BYTES: usize = 32 << 20;
 
 /// The most sample points `spw eval` accepts. MATLAB's default is 101; far
 /// beyond it, the sampled centroid only approaches the exact one, which

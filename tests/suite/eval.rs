@@ -278,7 +278,7 @@ fn a_fuzzy_system_too_large_for_the_cache_is_an_error() {
     assert_eq!(status, Some(0), "{stderr}");
     let e = error(&r[0]);
     assert!(
-        e.contains("big.fis") && e.contains("MB; spw eval keeps at most 48 MB of fuzzy systems"),
+        e.contains("big.fis") && e.contains("MB; spw eval keeps at most 32 MB of fuzzy systems"),
         "{e}"
     );
 }
