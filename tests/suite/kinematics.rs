@@ -394,7 +394,11 @@ proptest! {
     }
 
     /// The singularity measures agree with their definitions; `cond J` with the
-    /// ratio of the extreme singular values of `J` from an SVD, to 1e-12 relative.
+    /// ratio of the extreme singular values of `J` from an SVD, to 1e-12 relative
+    /// or 16 eps cond J, whichever is larger: the smallest singular value is known
+    /// only to about eps times the largest, so near a singularity both routes to
+    /// `cond J` carry a relative error of order eps cond J (seen: 4.2e-11 at
+    /// cond J = 6.0e4, about 3 eps cond J).
     #[test]
     fn singularity_measures_match_their_definitions(q in joint_box()) {
         let m = mech();
@@ -412,7 +416,12 @@ proptest! {
         prop_assert!((s.b_normalized - bn).amax() < 1e-15);
         let sv = k.jacobian.singular_values();
         let cond = sv.max() / sv.min();
-        prop_assert!((s.cond_j - cond).abs() < 1e-12 * cond, "cond J = {}, from the SVD {cond}", s.cond_j);
+        let tolerance = 1e-12_f64.max(16.0 * f64::EPSILON * cond);
+        prop_assert!(
+            (s.cond_j - cond).abs() < tolerance * cond,
+            "cond J = {}, from the SVD {cond}",
+            s.cond_j
+        );
         prop_assert!(s.cond_j >= 1.0 - 1e-14);
     }
 }
@@ -438,6 +447,29 @@ fn condition_number_is_exact_at_repeated_singular_values() {
             s.cond_j
         );
     }
+}
+
+/// The case CI's proptest found (stop 9): `cond J = 6.0e4`, where the two
+/// routes to `cond J` differ by 4.2e-11 relative. Both are right to their
+/// conditioning: the bound is 16 eps cond J, and a far tighter one would fail.
+#[test]
+fn condition_number_near_a_singularity_agrees_to_its_conditioning() {
+    let m = mech();
+    let q = Vector3::new(
+        -0.07833504563186075,
+        0.07389261830050846,
+        0.004504561393817503,
+    );
+    let data = KinematicsData::compute(&m, &q, &Vector3::zeros()).unwrap();
+    let sv = data.jacobian.singular_values();
+    let cond = sv.max() / sv.min();
+    let s = singularity_measures(&m, &q).unwrap();
+    assert!((5.0e4..7.0e4).contains(&s.cond_j), "cond J = {}", s.cond_j);
+    let relative = (s.cond_j - cond).abs() / cond;
+    assert!(
+        relative < 16.0 * f64::EPSILON * cond,
+        "relative difference {relative:e}"
+    );
 }
 
 // ---------------------------------------------------------------- the paper's trajectory
