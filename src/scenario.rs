@@ -29,7 +29,11 @@ use crate::control::config::ControllerConfig;
 use crate::dynamics::{Dynamics, FullModel, LumpedModel, LumpedVariant, ModelKind};
 use crate::error::{Error, Result};
 use crate::mechanism::{Mechanism, MechanismConfig};
-use crate::sim::{Disturbance, Friction, Metrics, Plant, SimResult, SimSettings, simulate};
+use crate::sim::integrator::RK4_STABILITY_LIMIT;
+use crate::sim::{
+    Disturbance, Friction, IntegratorConfig, Metrics, Plant, SimResult, SimSettings, fmt_number,
+    simulate,
+};
 use crate::trajectory::JointTrajectory;
 use crate::trajectory::{TrajectoryConfig, check_trajectory};
 
@@ -591,6 +595,68 @@ impl Scenario {
             controller,
             settings: self.sim.clone(),
         })
+    }
+
+    /// The largest RK4 step that stays inside RK4's stability region for the
+    /// plant's friction along the reference, s: `RK4_STABILITY_LIMIT / lambda`
+    /// with `lambda` the largest friction damping rate
+    /// ([`Friction::damping_rate`]) at the reference's poses, sampled as the
+    /// pre-run check samples them. `None` without friction. The plant's own
+    /// masses count (payload, model error), not the estimate's.
+    pub fn rk4_friction_step_limit(&self) -> Result<Option<f64>> {
+        let friction = self.plant.friction;
+        if friction.is_zero() {
+            return Ok(None);
+        }
+        let model = FullModel::new(self.plant_mechanism()?);
+        let trajectory = self
+            .trajectory
+            .build(&self.nominal_mechanism()?, &self.base_dir)?;
+        let step = REFERENCE_CHECK_STEP.max(1.0 / self.sim.control_rate);
+        let end = trajectory.duration();
+        // At most 10,000 poses: a day-long reference is sampled more coarsely.
+        let n = ((end / step).ceil() as usize).clamp(1, 10_000);
+        let mut rate = 0.0f64;
+        for k in 0..=n {
+            let q = trajectory.joint_point(end * k as f64 / n as f64)?.q;
+            rate = rate.max(friction.damping_rate(&model.mass_matrix(&q)?)?);
+        }
+        Ok((rate > 0.0).then(|| RK4_STABILITY_LIMIT / rate))
+    }
+
+    /// What may make this scenario's numbers mean less than they seem, for the
+    /// caller to show before the run; the run itself goes ahead. Today one
+    /// check: an RK4 step (`min(step, control period)`) outside RK4's
+    /// stability region for the plant's Coulomb or viscous friction, where
+    /// the integration rings at every velocity reversal (docs/simulation.md
+    /// measures 1.6e-4 rad of error for RK4 at 1 ms with `coulomb = 0.005` on
+    /// the paper's path, and 1.3e-12 rad for Dormand-Prince at 1e-10).
+    /// Dormand-Prince controls its error and gets no warning.
+    pub fn warnings(&self) -> Result<Vec<String>> {
+        let mut warnings = Vec::new();
+        if let IntegratorConfig::Rk4 { step } = self.sim.integrator {
+            let h = step.min(1.0 / self.sim.control_rate);
+            if let Some(limit) = self.rk4_friction_step_limit()?
+                && h > limit
+            {
+                let period = 1.0 / self.sim.control_rate;
+                warnings.push(format!(
+                    "sim.integrator.step = {} s is outside RK4's stability region for the \
+                     plant's friction: near zero joint rate, plant.friction (viscous + coulomb / \
+                     smoothing_velocity) damps the wrist at up to {:.3e} 1/s, and RK4 needs step \
+                     times that rate below {RK4_STABILITY_LIMIT}, so the run rings at every \
+                     velocity reversal. Use sim.integrator.step <= {:.2e} s, or kind = \
+                     \"dormand_prince\" with rtol = atol = 1e-10 and max_step = {} \
+                     (docs/simulation.md, or measure with `spw bench integrators`)",
+                    fmt_number(h),
+                    RK4_STABILITY_LIMIT / limit,
+                    // Rounded down to a step that divides the control period.
+                    period / (period / limit).ceil(),
+                    fmt_number(period),
+                ));
+            }
+        }
+        Ok(warnings)
     }
 
     /// Runs the scenario, timing it; `progress` gets the fraction done.

@@ -22,12 +22,24 @@ pub struct SimulateArgs {
     no_figures: bool,
 }
 
-/// The scenario of a command line: a file, or the embedded default.
+/// The scenario of a command line: a file, or the embedded default, with
+/// its warnings ([`Scenario::warnings`]) on standard error.
 pub fn load_scenario(file: Option<&Path>) -> Result<Scenario> {
-    Ok(match file {
+    let scenario = match file {
         Some(f) => Scenario::from_file(f)?,
         None => Scenario::default(),
-    })
+    };
+    print_warnings(&scenario);
+    Ok(scenario)
+}
+
+/// Prints a scenario's warnings to standard error, one line each. A scenario
+/// whose warnings cannot be computed (a reference that leaves the workspace,
+/// say) gets none here: the run's own checks refuse it, with more context.
+pub fn print_warnings(scenario: &Scenario) {
+    for w in scenario.warnings().unwrap_or_default() {
+        eprintln!("warning: {w}");
+    }
 }
 
 fn progress_bar(label: &str) -> ProgressBar {

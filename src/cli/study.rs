@@ -98,6 +98,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     }
     let file = a.study.expect("clap requires the study file");
     let study = Study::from_file(&file)?;
+    // The base scenario's warnings; a variation can change friction per run.
+    super::simulate::print_warnings(&study.base);
     let subset = match (&a.runs, &a.shard) {
         (Some(r), _) => Subset::parse_runs(r)?,
         (None, Some(s)) => Subset::parse_shard(s)?,
@@ -185,6 +187,7 @@ fn show(values: &[f64], study: &Study) -> String {
 
 pub fn tune(a: TuneArgs) -> Result<()> {
     let study = Study::from_file(&a.study)?;
+    super::simulate::print_warnings(&study.base);
     let target = a
         .out
         .clone()

@@ -71,6 +71,15 @@ impl IntegratorConfig {
     }
 }
 
+/// Classical RK4's stability interval on the negative real axis: the mode
+/// `x' = -lambda x` decays under steps `h` only while `h lambda` is below this
+/// (the root of `|1 - z + z^2/2 - z^3/6 + z^4/24| = 1` at z = 2.7853; Hairer &
+/// Wanner, Solving ODEs II, section IV.2). Beyond it the stiff mode grows
+/// from step to step until the nonlinearity caps it: with the Coulomb
+/// friction's steep slope near zero rate, the integration rings at every
+/// velocity reversal.
+pub const RK4_STABILITY_LIMIT: f64 = 2.785;
+
 /// An integrator with the state it carries from one period to the next (the
 /// adaptive step size) and its work counters.
 #[derive(Clone, Debug)]

@@ -2,7 +2,7 @@
 //! the joint friction and the bounded disturbance of a real machine, and the
 //! call that holds a torque over an interval and integrates it.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::fmt_number;
@@ -42,6 +42,40 @@ impl Friction {
         Vector3::from_fn(|i, _| {
             self.viscous[i] * qd[i] + self.coulomb[i] * (qd[i] / self.smoothing_velocity).tanh()
         })
+    }
+
+    /// The steepest slope of the friction torque against the joint rate, per
+    /// joint, N m s/rad: `b + f_c / v_s`, which it has at zero rate (the
+    /// derivative of `tanh` is largest there).
+    pub fn max_slope(&self) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| self.viscous[i] + self.coulomb[i] / self.smoothing_velocity)
+    }
+
+    /// How fast friction damps the plant near zero joint rate, 1/s: the
+    /// largest eigenvalue of `M^-1 diag(b + f_c / v_s)` at the mass matrix
+    /// `M` of a pose. Near a velocity reversal the joint rates obey
+    /// `qdd = -M^-1 diag(slope) qd + ...`, a mode that an explicit integrator
+    /// resolves only while its step times this rate stays inside its stability
+    /// region ([`crate::sim::integrator::RK4_STABILITY_LIMIT`] for RK4). Zero
+    /// without friction.
+    ///
+    /// Computed as the largest eigenvalue of the symmetric
+    /// `D^1/2 M^-1 D^1/2`, which has the same eigenvalues.
+    pub fn damping_rate(&self, mass_matrix: &Matrix3<f64>) -> Result<f64> {
+        if self.is_zero() {
+            return Ok(0.0);
+        }
+        let inverse = mass_matrix
+            .cholesky()
+            .ok_or_else(|| {
+                Error::Degenerate(
+                    "the mass matrix is not positive definite: no friction damping rate".into(),
+                )
+            })?
+            .inverse();
+        let d = self.max_slope().map(f64::sqrt);
+        let s = Matrix3::from_fn(|i, j| d[i] * inverse[(i, j)] * d[j]);
+        Ok(s.symmetric_eigenvalues().max())
     }
 
     /// No friction at all: [`torque`](Self::torque) is zero at every rate.

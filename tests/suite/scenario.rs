@@ -162,6 +162,99 @@ fn the_default_integrator_is_within_1e_10_rad_of_a_far_tighter_reference() {
     assert!(b.result.integrator_steps >= 50_000);
 }
 
+const FRICTION: &str = "[sim]\nduration = 1.0\n[plant.friction]\n\
+    viscous = [0.001, 0.001, 0.001]\ncoulomb = [0.005, 0.005, 0.005]\n";
+
+/// Without friction nothing is stiff: the default gets no warning.
+#[test]
+fn the_default_scenario_has_no_warnings() {
+    assert_eq!(
+        Scenario::default().warnings().unwrap(),
+        Vec::<String>::new()
+    );
+    assert_eq!(Scenario::default().rk4_friction_step_limit().unwrap(), None);
+}
+
+/// Coulomb friction of 5 mN m smoothed over 1e-3 rad/s damps the wrist at
+/// about 1.3e4 1/s near zero rate, 13 times what RK4 at 1 ms can follow:
+/// the warning names the keys, the rate and a step that divides the period.
+#[test]
+fn rk4_outside_its_stability_region_for_the_friction_is_warned_of() {
+    let s = parse(FRICTION).unwrap();
+    let limit = s.rk4_friction_step_limit().unwrap().unwrap();
+    assert!((2.0e-4..2.4e-4).contains(&limit), "limit {limit:e} s");
+    let w = s.warnings().unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    for part in [
+        "sim.integrator.step = 0.001 s",
+        "plant.friction",
+        "sim.integrator.step <= 2.00e-4 s",
+        "dormand_prince",
+    ] {
+        assert!(w[0].contains(part), "{part:?} not in {:?}", w[0]);
+    }
+    // Within the limit, or with error control, no warning.
+    let mut fine = s.clone();
+    fine.set("sim.integrator.step", toml::Value::Float(2e-4))
+        .unwrap();
+    assert!(fine.warnings().unwrap().is_empty());
+    let mut dp = s.clone();
+    dp.sim.integrator = spw::study::bench::reference(1e-3);
+    assert!(dp.warnings().unwrap().is_empty());
+}
+
+/// The warning's bound is real: over 1 s of the paper's path with that
+/// friction, RK4 at 1 ms (13 times the limit) is more than 1e-5 rad off a
+/// Dormand-Prince reference at 1e-14, and RK4 at the step the warning
+/// proposes is within 1e-8 rad of it.
+#[test]
+fn rk4_at_the_warned_step_limit_resolves_the_friction() {
+    let coarse = parse(FRICTION).unwrap();
+    let mut reference = coarse.clone();
+    reference.sim.integrator = spw::study::bench::reference(1e-3);
+    let mut fine = coarse.clone();
+    fine.set("sim.integrator.step", toml::Value::Float(2e-4))
+        .unwrap();
+    let run = |s: &Scenario| s.run(&mut |_| {}).unwrap();
+    let (c, f, r) = (run(&coarse), run(&fine), run(&reference));
+    let (dc, df) = (max_joint_difference(&c, &r), max_joint_difference(&f, &r));
+    assert!(dc > 1e-5, "RK4 at 1 ms: {dc:e} rad");
+    assert!(df < 1e-8, "RK4 at 0.2 ms: {df:e} rad");
+}
+
+/// `damping_rate` is the largest root of `det(D - lambda M) = 0`: at it
+/// `lambda M - D` is singular and positive semi-definite.
+#[test]
+fn the_friction_damping_rate_is_the_largest_generalised_eigenvalue() {
+    use nalgebra::{Matrix3, Vector3};
+    use spw::dynamics::{Dynamics, FullModel};
+    let s = parse(FRICTION).unwrap();
+    let model = FullModel::new(s.plant_mechanism().unwrap());
+    let friction = s.plant.friction;
+    for q in [
+        Vector3::new(0.3, 0.3, 0.3),
+        Vector3::new(0.0, 0.5, 1.0),
+        Vector3::new(0.8, 0.2, 0.5),
+    ] {
+        let m = model.mass_matrix(&q).unwrap();
+        let lambda = friction.damping_rate(&m).unwrap();
+        let d = Matrix3::from_diagonal(&friction.max_slope());
+        let pencil = lambda * m - d;
+        let e = pencil.symmetric_eigenvalues();
+        assert!(e.min().abs() < 1e-12 * d.amax(), "q = {q}: {e}");
+        assert!(
+            e.max() > 0.0 && e.iter().all(|v| *v > -1e-12 * d.amax()),
+            "{e}"
+        );
+    }
+    assert_eq!(
+        spw::sim::Friction::default()
+            .damping_rate(&Matrix3::identity())
+            .unwrap(),
+        0.0
+    );
+}
+
 #[test]
 fn the_adaptive_integrator_meets_its_tolerance_on_the_default_experiment() {
     let reference = parse("[sim]\nduration = 1.0\n[sim.integrator]\nkind = \"rk4\"\nstep = 2e-5\n")
