@@ -57,7 +57,7 @@ enum Command {
     Workspace(kinematics::WorkspaceArgs),
     /// Joint angles along the paper's trajectory (the paper's section IV).
     Trajectory(kinematics::TrajectoryArgs),
-    /// Fuzzy inference systems (MATLAB .fis files or `default`): evaluate, show, plot.
+    /// Fuzzy inference systems (MATLAB .fis files or `default`): evaluate, view the rules, show, plot, draw the surface.
     Fuzzy {
         #[command(subcommand)]
         cmd: fuzzy::FuzzyCommand,

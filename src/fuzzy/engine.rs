@@ -104,6 +104,15 @@ struct OutputPlan {
     /// Sampled resolution: the sample points and, per slot, its membership there.
     x: Vec<f64>,
     tables: Vec<f64>,
+    /// Per slot, the samples `start..end` outside which its membership is
+    /// zero: a clipped or scaled zero leaves every aggregate unchanged, so
+    /// only this stretch is aggregated (`0..0` for a set that is zero at
+    /// every sample).
+    support: Vec<(usize, usize)>,
+    /// Every membership in `tables` is at least 0 (MATLAB's shapes are; a
+    /// negative one would make the zeros outside the supports matter to the
+    /// maximum and the bisector, so that then the whole range is defuzzified).
+    nonnegative: bool,
     /// Sugeno: per term, `[c1 ... cn c0]` (a constant has zero coefficients).
     sugeno: Vec<Vec<f64>>,
 }
@@ -206,6 +215,8 @@ impl CompiledSystem {
                 rule_slot: Vec::with_capacity(system.rules.len()),
                 x: Vec::new(),
                 tables: Vec::new(),
+                support: Vec::new(),
+                nonnegative: true,
                 sugeno: Vec::new(),
             };
             match system.kind {
@@ -257,11 +268,21 @@ impl CompiledSystem {
                         linspace_into(lo, hi, &mut plan.x);
                         for slot in &plan.slots {
                             let s = plan.shapes[slot.mf as usize];
+                            let start = plan.tables.len();
                             for &x in &plan.x {
                                 let m = s.eval(x);
                                 plan.tables.push(if slot.negated { 1.0 - m } else { m });
                             }
+                            let table = &plan.tables[start..];
+                            plan.support
+                                .push(match table.iter().position(|m| *m != 0.0) {
+                                    Some(a) => {
+                                        (a, table.iter().rposition(|m| *m != 0.0).unwrap_or(a) + 1)
+                                    }
+                                    None => (0, 0),
+                                });
                         }
+                        plan.nonnegative = plan.tables.iter().all(|m| *m >= 0.0);
                     }
                 }
                 FisKind::Sugeno => {
@@ -489,17 +510,46 @@ impl CompiledSystem {
         }
         let result = match self.resolution {
             Resolution::Sampled(n) => {
+                // Only the samples where some fired set is non-zero are
+                // aggregated and defuzzified. Bit for bit the same result:
+                // elsewhere the aggregate is zero, and a zero adds nothing
+                // to the sums of the centroid and bisector (which start at
+                // +0 and keep their order) and is never the maximum of a
+                // non-negative aggregate that does not sum to zero.
+                let fired = |s: usize| match agg {
+                    AggMethod::Max => ws.level[s] > 0.0,
+                    _ => plan.slot_rules[plan.slot_start[s]..plan.slot_start[s + 1]]
+                        .iter()
+                        .any(|&r| ws.firing[r as usize] > 0.0),
+                };
+                let (mut lo, mut hi) = (n, 0);
+                for s in 0..plan.slots.len() {
+                    let (a, b) = plan.support[s];
+                    if a < b && fired(s) {
+                        lo = lo.min(a);
+                        hi = hi.max(b);
+                    }
+                }
+                if lo >= hi {
+                    // No fired set is non-zero at any sample.
+                    return plan.mid;
+                }
+                if !plan.nonnegative {
+                    (lo, hi) = (0, n);
+                }
                 let aggv = &mut ws.agg[..n];
-                aggv.fill(0.0);
+                aggv[lo..hi].fill(0.0);
                 if agg == AggMethod::Max {
                     for (s, &w) in ws.level[..plan.slots.len()].iter().enumerate() {
-                        if w > 0.0 {
-                            let table = &plan.tables[s * n..(s + 1) * n];
+                        let (a, b) = plan.support[s];
+                        if w > 0.0 && a < b {
+                            let table = &plan.tables[s * n + a..s * n + b];
+                            let part = &mut aggv[a..b];
                             // One loop per implication, so that each compiles
                             // to branch-free vector code.
                             match imp {
-                                ImpMethod::Min => max_of_clipped(aggv, table, w),
-                                ImpMethod::Prod => max_of_scaled(aggv, table, w),
+                                ImpMethod::Min => max_of_clipped(part, table, w),
+                                ImpMethod::Prod => max_of_scaled(part, table, w),
                             }
                         }
                     }
@@ -508,14 +558,15 @@ impl CompiledSystem {
                         let w = ws.firing[r];
                         if let (Some(s), true) = (slot, w > 0.0) {
                             let s = *s as usize;
-                            let table = &plan.tables[s * n..(s + 1) * n];
-                            for (a, &m) in aggv.iter_mut().zip(table) {
-                                *a = agg.apply(*a, imp.apply(w, m));
+                            let (a, b) = plan.support[s];
+                            let table = &plan.tables[s * n + a..s * n + b];
+                            for (v, &m) in aggv[a..b].iter_mut().zip(table) {
+                                *v = agg.apply(*v, imp.apply(w, m));
                             }
                         }
                     }
                 }
-                defuzz_sampled(&plan.x, aggv, method)
+                defuzz_sampled(&plan.x[lo..hi], &aggv[lo..hi], method)
             }
             Resolution::Exact => {
                 let sets = OutputSets {
@@ -560,5 +611,75 @@ fn max_of_scaled(agg: &mut [f64], table: &[f64], w: f64) {
     for (a, &m) in agg.iter_mut().zip(table) {
         let v = w * m;
         *a = if v > *a { v } else { *a };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fuzzy::fis::read_fis;
+    use crate::fuzzy::self_tuning::default_self_tuning;
+
+    /// What the sampled path computed before it kept to the fired sets'
+    /// supports: every rule over every sample, then the whole range.
+    fn dense(sys: &CompiledSystem, o: usize, ws: &Workspace) -> f64 {
+        let plan = &sys.outputs[o];
+        let n = sys.samples;
+        let (imp, agg) = (sys.system.imp_method, sys.system.agg_method);
+        let mut aggv = vec![0.0; n];
+        for (r, slot) in plan.rule_slot.iter().enumerate() {
+            let w = ws.firing[r];
+            if let (Some(s), true) = (slot, w > 0.0) {
+                let table = &plan.tables[*s as usize * n..(*s as usize + 1) * n];
+                for (a, &m) in aggv.iter_mut().zip(table) {
+                    *a = agg.apply(*a, imp.apply(w, m));
+                }
+            }
+        }
+        defuzz_sampled(&plan.x, &aggv, sys.system.defuzz_method).unwrap_or(plan.mid)
+    }
+
+    /// Keeping to the supports changes no bit, for every defuzzification,
+    /// both implications, max and sum aggregation and a negated consequent
+    /// (whose support is the complement of its set's).
+    #[test]
+    fn sampled_aggregation_over_the_supports_is_bit_for_bit_the_dense_one() {
+        let mut systems = vec![default_self_tuning()];
+        for (imp, agg, defuzz) in [
+            ("prod", "max", "bisector"),
+            ("min", "sum", "centroid"),
+            ("prod", "probor", "mom"),
+            ("min", "max", "som"),
+            ("min", "max", "lom"),
+        ] {
+            let text = format!(
+                "[System]\nName='t'\nType='mamdani'\nNumInputs=1\nNumOutputs=1\nNumRules=3\n\
+                 AndMethod='min'\nOrMethod='max'\nImpMethod='{imp}'\nAggMethod='{agg}'\n\
+                 DefuzzMethod='{defuzz}'\n[Input1]\nName='x'\nRange=[0 10]\nNumMFs=2\n\
+                 MF1='lo':'trapmf',[-1 0 2 6]\nMF2='hi':'trimf',[3 7 11]\n[Output1]\nName='y'\n\
+                 Range=[0 10]\nNumMFs=3\nMF1='a':'trimf',[1 2 4]\nMF2='b':'gaussmf',[0.3 8]\n\
+                 MF3='c':'trapmf',[5 6 7 9]\n[Rules]\n1, 1 (1) : 1\n2, -3 (0.7) : 1\n2, 2 (0.4) : 1\n"
+            );
+            systems.push(read_fis(&text).unwrap());
+        }
+        for system in &systems {
+            let compiled = CompiledSystem::new(system, Resolution::default()).unwrap();
+            let mut ws = compiled.workspace();
+            let n_in = compiled.num_inputs();
+            let mut out = vec![0.0; compiled.num_outputs()];
+            for k in 0..=400 {
+                let inputs: Vec<f64> = (0..n_in)
+                    .map(|i| {
+                        let [lo, hi] = system.inputs[i].range;
+                        lo + (hi - lo) * ((k * (7 + 3 * i)) % 401) as f64 / 400.0
+                    })
+                    .collect();
+                compiled.evaluate(&inputs, &mut out, &mut ws).unwrap();
+                for (o, y) in out.iter().enumerate() {
+                    let want = dense(&compiled, o, &ws);
+                    assert_eq!(y.to_bits(), want.to_bits(), "{} at {inputs:?}", system.name);
+                }
+            }
+        }
     }
 }
