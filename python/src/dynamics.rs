@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use spw::Payload;
 use spw::dynamics::{Dynamics, FullModel, LumpedModel, LumpedVariant};
 
-use crate::convert::{ArrayArg, agree, rows, run_rows, to_array, vec3};
+use crate::convert::{ArrayArg, agree, rows, run_rows, run_rows_into, to_array, vec3};
 use crate::errors::{input, to_py};
 use crate::mechanism::{PyMechanism, write_matrix};
 
@@ -30,16 +30,39 @@ impl PyModel {
         self.mechanism.clone_ref(py)
     }
 
+    /// The cost of a call without its work, for python/bench.py: the same
+    /// three arguments as `forward_dynamics`, taken as they come and not
+    /// looked at; returns None. What any PyO3 method call costs on this
+    /// machine (argument tuple, method lookup, `self` check).
+    fn _noop(&self, _q: &Bound<'_, PyAny>, _qd: &Bound<'_, PyAny>, _tau: &Bound<'_, PyAny>) {}
+
+    /// `_noop` plus the conversions of `forward_dynamics`: the three
+    /// arguments read as (3,) states and a new (3,) array of zeros returned.
+    /// `forward_dynamics` minus this is the physics.
+    fn _noop_arrays<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        qd: ArrayArg<'py>,
+        tau: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (q, qd, tau) = (
+            rows("q", &q, 3)?,
+            rows("qd", &qd, 3)?,
+            rows("tau", &tau, 3)?,
+        );
+        let (single, n) = agree(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
+        run_rows(py, n, single, &[3], |_, _| Ok(()))
+    }
+
     /// `M(q)`, the joint-space mass matrix, kg m^2: (3, 3), or (N, 3, 3) for `q` (N, 3).
     fn mass_matrix<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
         let q = rows("q", &q, 3)?;
-        let n = q.view.nrows();
         let m = self.model.as_ref();
-        let out = run_rows(py, n, 9, q.single, |i, o| {
+        run_rows(py, q.n, q.single, &[3, 3], |i, o| {
             write_matrix(&m.mass_matrix(&vec3(&q, i))?, o);
             Ok(())
-        })?;
-        to_array(py, out, q.single, n, &[3, 3])
+        })
     }
 
     /// `c(q, qd) = C(q, qd) qd`, the velocity-product (Coriolis and centripetal) torques, N m.
@@ -52,25 +75,22 @@ impl PyModel {
         let (q, qd) = (rows("q", &q, 3)?, rows("qd", &qd, 3)?);
         let (single, n) = agree(&[("q", &q), ("qd", &qd)])?;
         let m = self.model.as_ref();
-        let out = run_rows(py, n, 3, single, |i, o| {
+        run_rows(py, n, single, &[3], |i, o| {
             let (_, t) = m.evaluate(&vec3(&q, i), &vec3(&qd, i))?;
             o.copy_from_slice(t.velocity_product.as_slice());
             Ok(())
-        })?;
-        to_array(py, out, single, n, &[3])
+        })
     }
 
     /// `g(q)`, the gravity torques (the gradient of the potential energy), N m.
     fn gravity<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
         let q = rows("q", &q, 3)?;
-        let n = q.view.nrows();
         let m = self.model.as_ref();
-        let out = run_rows(py, n, 3, q.single, |i, o| {
+        run_rows(py, q.n, q.single, &[3], |i, o| {
             let (_, t) = m.evaluate(&vec3(&q, i), &Vector3::zeros())?;
             o.copy_from_slice(t.gravity.as_slice());
             Ok(())
-        })?;
-        to_array(py, out, q.single, n, &[3])
+        })
     }
 
     /// `tau = M(q) qdd + c(q, qd) + g(q)` (eq. 7), N m.
@@ -88,12 +108,11 @@ impl PyModel {
         );
         let (single, n) = agree(&[("q", &q), ("qd", &qd), ("qdd", &qdd)])?;
         let m = self.model.as_ref();
-        let out = run_rows(py, n, 3, single, |i, o| {
+        run_rows(py, n, single, &[3], |i, o| {
             let tau = m.inverse_dynamics(&vec3(&q, i), &vec3(&qd, i), &vec3(&qdd, i))?;
             o.copy_from_slice(tau.as_slice());
             Ok(())
-        })?;
-        to_array(py, out, single, n, &[3])
+        })
     }
 
     /// `qdd = M(q)^-1 (tau - c(q, qd) - g(q))`, rad/s^2, by Cholesky factorisation of `M`.
@@ -111,12 +130,11 @@ impl PyModel {
         );
         let (single, n) = agree(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
         let m = self.model.as_ref();
-        let out = run_rows(py, n, 3, single, |i, o| {
+        run_rows(py, n, single, &[3], |i, o| {
             let qdd = m.forward_dynamics(&vec3(&q, i), &vec3(&qd, i), &vec3(&tau, i))?;
             o.copy_from_slice(qdd.as_slice());
             Ok(())
-        })?;
-        to_array(py, out, single, n, &[3])
+        })
     }
 
     /// `(kinetic, potential)`, J: the kinetic energy `qd^T M qd / 2` and the
@@ -131,18 +149,22 @@ impl PyModel {
         let (q, qd) = (rows("q", &q, 3)?, rows("qd", &qd, 3)?);
         let (single, n) = agree(&[("q", &q), ("qd", &qd)])?;
         let m = self.model.as_ref();
-        let out = run_rows(py, n, 2, single, |i, o| {
+        let f = |i: usize, o: &mut [f64]| -> spw::Result<()> {
             let e = m.energy(&vec3(&q, i), &vec3(&qd, i))?;
             o[0] = e.kinetic;
             o[1] = e.potential;
             Ok(())
-        })?;
+        };
         if single {
+            let mut out = [0.0; 2];
+            run_rows_into(py, 1, 2, true, &mut out, f)?;
             return Ok((
                 out[0].into_pyobject(py)?.into_any(),
                 out[1].into_pyobject(py)?.into_any(),
             ));
         }
+        let mut out = vec![0.0; 2 * n];
+        run_rows_into(py, n, 2, false, &mut out, f)?;
         let kinetic = out.iter().step_by(2).copied().collect();
         let potential = out.iter().skip(1).step_by(2).copied().collect();
         Ok((

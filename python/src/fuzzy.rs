@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use numpy::PyUntypedArrayMethods;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use spw::fuzzy::{
@@ -11,7 +10,7 @@ use spw::fuzzy::{
     write_fis,
 };
 
-use crate::convert::{ArrayArg, rows, run_rows, shape_text, to_array, width};
+use crate::convert::{ArrayArg, rows, run_rows, shape_text};
 use crate::errors::{FisError, file_error, input, to_py};
 
 /// A fuzzy inference system (Mamdani or Sugeno), as a MATLAB `.fis` file holds it.
@@ -203,15 +202,14 @@ impl PyFuzzySystem {
         let resolution = Resolution::from_samples(samples).map_err(to_py)?;
         let compiled = self.compiled(resolution)?;
         let (n_in, n_out) = (compiled.num_inputs(), compiled.num_outputs());
-        if width(&x) != Some(n_in) || x.ndim() > 2 {
+        if x.width() != Some(n_in) || x.ndim() > 2 {
             return Err(input(format!(
                 "`x` must have shape ({n_in},) or (N, {n_in}) for the fuzzy system '{}' of {n_in} inputs, got {}",
                 self.system.name,
-                shape_text(x.shape())
+                shape_text(&x.shape())
             )));
         }
         let x = rows("x", &x, n_in)?;
-        let n = x.view.nrows();
         // One workspace per thread: evaluation allocates nothing.
         thread_local! {
             // The system is kept with its workspace, so that its address
@@ -219,16 +217,9 @@ impl PyFuzzySystem {
             static WS: std::cell::RefCell<Option<(Arc<CompiledSystem>, spw::fuzzy::Workspace)>> =
                 const { std::cell::RefCell::new(None) };
         }
-        let out = run_rows(py, n, n_out, x.single, |i, o| {
-            let row = x.view.row(i);
-            let inputs: Vec<f64>;
-            let slice = match row.as_slice() {
-                Some(s) => s,
-                None => {
-                    inputs = row.to_vec();
-                    &inputs
-                }
-            };
+        run_rows(py, x.n, x.single, &[n_out], |i, o| {
+            let mut strided = Vec::new();
+            let slice = x.row(i, &mut strided);
             WS.with(|cell| {
                 let mut cell = cell.borrow_mut();
                 if cell
@@ -240,8 +231,7 @@ impl PyFuzzySystem {
                 let (_, ws) = cell.as_mut().expect("set above");
                 compiled.evaluate(slice, o, ws)
             })
-        })?;
-        to_array(py, out, x.single, n, &[n_out])
+        })
     }
 
     /// A description in words (what `spw fuzzy show` prints).

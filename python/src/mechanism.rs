@@ -8,7 +8,7 @@ use spw::kinematics::{
 };
 use spw::{Mechanism, MechanismConfig};
 
-use crate::convert::{ArrayArg, from_toml, rows, run_rows, to_array, to_toml, vec3};
+use crate::convert::{ArrayArg, from_toml, rows, run_rows, run_rows_into, to_array, to_toml, vec3};
 use crate::errors::{input, to_py};
 
 /// The wrist's parameters, validated (SI units throughout).
@@ -141,13 +141,11 @@ pub fn inverse_kinematics_py<'py>(
     };
     let mech = &mech.get().mech;
     let p = rows("p", &p, 3)?;
-    let n = p.view.nrows();
-    let out = run_rows(py, n, 3, p.single, |i, o| {
+    run_rows(py, p.n, p.single, &[3], |i, o| {
         let q = inverse_kinematics(mech, &vec3(&p, i), mode)?;
         o.copy_from_slice(q.as_slice());
         Ok(())
-    })?;
-    to_array(py, out, p.single, n, &[3])
+    })
 }
 
 /// Forward kinematics: the platform centre `p` (m) at joint angles `q` (rad).
@@ -163,13 +161,11 @@ pub fn forward_kinematics_py<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let mech = &mech.get().mech;
     let q = rows("q", &q, 3)?;
-    let n = q.view.nrows();
-    let out = run_rows(py, n, 3, q.single, |i, o| {
+    run_rows(py, q.n, q.single, &[3], |i, o| {
         let pose = forward_kinematics(mech, &vec3(&q, i))?;
         o.copy_from_slice(pose.position.as_slice());
         Ok(())
-    })?;
-    to_array(py, out, q.single, n, &[3])
+    })
 }
 
 /// Forward kinematics with the rotation: `(p, R)`, the platform centre (m)
@@ -183,8 +179,9 @@ pub fn forward_kinematics_pose<'py>(
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let mech = &mech.get().mech;
     let q = rows("q", &q, 3)?;
-    let n = q.view.nrows();
-    let out = run_rows(py, n, 12, q.single, |i, o| {
+    let n = q.n;
+    let mut out = vec![0.0; 12 * n];
+    run_rows_into(py, n, 12, q.single, &mut out, |i, o| {
         let pose = forward_kinematics(mech, &vec3(&q, i))?;
         o[..3].copy_from_slice(pose.position.as_slice());
         for r in 0..3 {
@@ -217,13 +214,11 @@ pub fn jacobian<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let mech = &mech.get().mech;
     let q = rows("q", &q, 3)?;
-    let n = q.view.nrows();
-    let out = run_rows(py, n, 9, q.single, |i, o| {
+    run_rows(py, q.n, q.single, &[3, 3], |i, o| {
         let k = KinematicsData::compute(mech, &vec3(&q, i), &Vector3::zeros())?;
         write_matrix(&k.jacobian, o);
         Ok(())
-    })?;
-    to_array(py, out, q.single, n, &[3, 3])
+    })
 }
 
 /// A 3x3 matrix into 9 numbers, row-major (NumPy's order).

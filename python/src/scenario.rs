@@ -11,7 +11,7 @@ use spw::scenario::{RunOutput, Scenario, get_path};
 use spw::sim::LogRow;
 use toml::Value;
 
-use crate::convert::{ArrayArg, from_json, from_toml, run_rows, to_array, to_toml};
+use crate::convert::{ArrayArg, from_json, from_toml, run_rows_into, to_array, to_toml};
 use crate::errors::{file_error, input, to_py};
 
 /// The values of one log row in the order of `timeseries.csv`'s columns
@@ -226,19 +226,19 @@ impl PyScenario {
     /// or (N, 3) for N times. Planned on the nominal mechanism, as the run's.
     fn reference<'py>(&self, py: Python<'py>, t: ArrayArg<'py>) -> PyResult<Bound<'py, PyDict>> {
         let sc = &self.scenario;
-        let times = t.as_array();
-        let single = times.ndim() == 0;
-        if times.ndim() > 1 {
+        let single = t.ndim() == 0;
+        if t.ndim() > 1 {
             return Err(input(format!(
                 "`t` must be a number or a 1-D array of times, got shape {}",
-                crate::convert::shape_text(times.shape())
+                crate::convert::shape_text(&t.shape())
             )));
         }
-        let times: Vec<f64> = times.iter().copied().collect();
+        let times = t.to_vec();
         let nominal = sc.nominal_mechanism().map_err(to_py)?;
         let reference = sc.trajectory.build(&nominal, &sc.base_dir).map_err(to_py)?;
         let n = times.len();
-        let out = run_rows(py, n, 12, single, |i, o| {
+        let mut out = vec![0.0; 12 * n];
+        run_rows_into(py, n, 12, single, &mut out, |i, o| {
             let t = times[i];
             if !t.is_finite() {
                 return Err(spw::Error::NonFinite("t".into()));

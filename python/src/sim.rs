@@ -24,14 +24,14 @@ pub fn one_vec3(name: &str, a: &ArrayArg<'_>) -> PyResult<Vector3<f64>> {
     if !r.single {
         return Err(input(format!(
             "`{name}` must have shape (3,), got ({}, 3)",
-            r.view.nrows()
+            r.n
         )));
     }
     Ok(vec3(&r, 0))
 }
 
-fn array3<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, numpy::PyArray1<f64>> {
-    numpy::PyArray1::from_slice(py, v)
+fn array3<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    crate::convert::vector(py, v)
 }
 
 /// The plant of a scenario (its `[mechanism]` with the `[plant]` changes, the
@@ -130,20 +130,20 @@ impl PyPlant {
         self.x = x;
         self.t = t0 + dt;
         Ok((
-            array3(py, &x.as_slice()[..3]).into_any(),
-            array3(py, &x.as_slice()[3..]).into_any(),
+            array3(py, &x.as_slice()[..3])?.into_any(),
+            array3(py, &x.as_slice()[3..])?.into_any(),
         ))
     }
 
     /// Joint angles, rad.
     #[getter]
-    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         array3(py, &self.x.as_slice()[..3])
     }
 
     /// Joint rates, rad/s.
     #[getter]
-    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+    fn qd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         array3(py, &self.x.as_slice()[3..])
     }
 
@@ -155,7 +155,7 @@ impl PyPlant {
 
     /// The scenario's actuator torque limit per joint, N m (`sim.torque_limit`).
     #[getter]
-    fn torque_limit<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+    fn torque_limit<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         array3(py, &self.torque_limit)
     }
 
@@ -327,19 +327,23 @@ impl PySimulation {
     /// The plant's true joint angles, rad.
     #[getter]
     fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        Ok(array3(py, &self.lock()?.sim.state().as_slice()[..3]))
+        array3(py, &self.lock()?.sim.state().as_slice()[..3])
     }
 
     /// The plant's true joint rates, rad/s.
     #[getter]
     fn qd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        Ok(array3(py, &self.lock()?.sim.state().as_slice()[3..]))
+        array3(py, &self.lock()?.sim.state().as_slice()[3..])
     }
 
     /// The torque applied over the last period (after the limit), N m; None before the first step.
     #[getter]
     fn tau<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray1<f64>>>> {
-        Ok(self.lock()?.sim.torque().map(|t| array3(py, t.as_slice())))
+        self.lock()?
+            .sim
+            .torque()
+            .map(|t| array3(py, t.as_slice()))
+            .transpose()
     }
 
     /// `(kp, kd)` the controller used at the last step, or None (before the
@@ -355,11 +359,11 @@ impl PySimulation {
             Bound<'py, numpy::PyArray1<f64>>,
         )>,
     > {
-        Ok(self
-            .lock()?
+        self.lock()?
             .sim
             .gains()
-            .map(|g| (array3(py, g.kp.as_slice()), array3(py, g.kd.as_slice()))))
+            .map(|g| Ok((array3(py, g.kp.as_slice())?, array3(py, g.kd.as_slice())?)))
+            .transpose()
     }
 
     /// None while the run goes on; then a dict with `status` ("completed" or

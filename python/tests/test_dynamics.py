@@ -128,3 +128,72 @@ def test_bad_input():
     with pytest.raises(spw.SpwError, match='`variant` must be "paper" or "consistent"'):
         spw.LumpedModel(variant="exact")
     assert spw.LumpedModel(variant="consistent").variant == "consistent"
+
+
+def test_every_argument_form_gives_the_same_numbers(states):
+    """The binding reads a float64 array in place (a small one by its
+    strides, a batch as a view of any layout) and converts anything else
+    through NumPy: every form of the same numbers gives the same bits."""
+    model = spw.FullModel()
+    q, qd, tau = states["q"], states["qd"], states["tau"]
+    expected = model.forward_dynamics(q, qd, tau)
+    one = expected[7]
+    assert np.array_equal(model.forward_dynamics(q[7], qd[7], tau[7]), one)
+
+    # One state: a strided (3,) view, a column of a Fortran array, a list,
+    # a read-only array, float32-exact numbers as ints/float32, a subclass,
+    # big-endian bytes (another descriptor), an unaligned buffer.
+    wide = np.zeros(6)
+    wide[::2] = q[7]
+    fortran = np.asfortranarray(np.stack([qd[7], qd[7]], axis=1))
+    frozen = tau[7].copy()
+    frozen.flags.writeable = False
+    raw = np.zeros(4 * 8 + 1, dtype=np.uint8)
+    unaligned = raw[1:25].view(np.float64)
+    unaligned[:] = tau[7]
+    assert not unaligned.flags.aligned
+
+    class Sub(np.ndarray):
+        pass
+
+    forms = [
+        (wide[::2], qd[7], tau[7]),
+        (q[7], fortran[:, 1], tau[7]),
+        (q[7].tolist(), tuple(qd[7]), list(tau[7])),
+        (q[7], qd[7], frozen),
+        (q[7].view(Sub), qd[7], tau[7]),
+        (q[7].astype(">f8"), qd[7], tau[7]),
+        (q[7], qd[7], unaligned),
+    ]
+    for args in forms:
+        assert np.array_equal(model.forward_dynamics(*args), one), args
+    ints = model.forward_dynamics(np.array([0, 1, 1]), np.zeros(3, dtype=np.int32), [0, 0, 0])
+    assert np.array_equal(ints, model.forward_dynamics([0.0, 1.0, 1.0], [0.0] * 3, [0.0] * 3))
+
+    # A batch: strided rows, a Fortran-order array, a column slice, a read-only array.
+    spread = np.zeros((2 * len(q), 3))
+    spread[::2] = q
+    columns = np.zeros((len(qd), 5))
+    columns[:, 1:4] = qd
+    ro = tau.copy()
+    ro.flags.writeable = False
+    assert np.array_equal(model.forward_dynamics(spread[::2], np.asfortranarray(qd), tau), expected)
+    assert np.array_equal(model.forward_dynamics(q, columns[:, 1:4], ro), expected)
+    assert np.array_equal(model.forward_dynamics(q.tolist(), qd.astype(">f8"), tau), expected)
+    # Results are fresh C-order float64 arrays that own their memory.
+    for out in (model.forward_dynamics(q[7], qd[7], tau[7]), expected, model.mass_matrix(q)):
+        assert out.dtype == np.float64 and out.flags.c_contiguous and out.flags.owndata
+        assert out.flags.writeable
+    assert model.mass_matrix(q[:0]).shape == (0, 3, 3)
+
+
+def test_first_failing_row_of_a_parallel_batch():
+    """A batch long enough to be split across threads reports its first bad
+    row in row order, whichever thread meets it first."""
+    model = spw.FullModel()
+    q = np.tile([0.5, 0.5, 0.5], (10_000, 1))
+    tau = np.zeros((10_000, 3))
+    tau[9_000, 1] = np.nan
+    tau[4_500, 2] = np.inf
+    with pytest.raises(spw.SpwError, match="^row 4500: non-finite number in `tau`"):
+        model.forward_dynamics(q, np.zeros((10_000, 3)), tau)

@@ -29,9 +29,11 @@ def calls():
     hold = full.gravity(q0)
     plant.reset(q0, np.zeros(3))
 
+    still = np.zeros(3)  # made once: `np.zeros(3)` without a dtype keeps a reference to float64 per call (NumPy 2.4.6)
+
     def advance():
         if plant.t > 0.05:
-            plant.reset(q0, np.zeros(3))
+            plant.reset(q0, still)
         plant.advance(hold, 1e-3)
 
     long = spw.Scenario.default()
@@ -64,6 +66,9 @@ def test_no_leak_over_10000_calls(name):
     f, args = calls()[name]
     for _ in range(100):  # warm up caches (compiled fuzzy system, interned strings)
         f()
+    # The float64 descriptor too: the binding hands NumPy a new reference
+    # to it for every array it makes.
+    args = (*args, np.dtype(np.float64))
     gc.collect()
     counts = [sys.getrefcount(a) for a in args]
     tracemalloc.start()
