@@ -91,6 +91,10 @@ class Model:
         """qdd = M^-1 (tau - c - g), rad/s^2."""
     def energy(self, q: ArrayLike, qd: ArrayLike) -> tuple[Any, Any]:
         """(kinetic, potential), J: floats, or two (N,) arrays for a batch."""
+    def _noop(self, q: object, qd: object, tau: object) -> None:
+        """Baseline for python/bench.py: a call that does nothing."""
+    def _noop_arrays(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> FloatArray:
+        """Baseline for python/bench.py: forward_dynamics's conversions, no physics (zeros)."""
 
 class FullModel(Model):
     """The full rigid-body model (the virtual prototype), optionally with a payload."""

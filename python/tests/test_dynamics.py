@@ -141,8 +141,8 @@ def test_every_argument_form_gives_the_same_numbers(states):
     assert np.array_equal(model.forward_dynamics(q[7], qd[7], tau[7]), one)
 
     # One state: a strided (3,) view, a column of a Fortran array, a list,
-    # a read-only array, float32-exact numbers as ints/float32, a subclass,
-    # big-endian bytes (another descriptor), an unaligned buffer.
+    # a read-only array, a subclass, big-endian bytes (another descriptor),
+    # an unaligned buffer, a negative stride.
     wide = np.zeros(6)
     wide[::2] = q[7]
     fortran = np.asfortranarray(np.stack([qd[7], qd[7]], axis=1))
@@ -164,13 +164,15 @@ def test_every_argument_form_gives_the_same_numbers(states):
         (q[7].view(Sub), qd[7], tau[7]),
         (q[7].astype(">f8"), qd[7], tau[7]),
         (q[7], qd[7], unaligned),
+        (q[7][::-1].copy()[::-1], qd[7], tau[7]),  # negative stride
     ]
     for args in forms:
         assert np.array_equal(model.forward_dynamics(*args), one), args
     ints = model.forward_dynamics(np.array([0, 1, 1]), np.zeros(3, dtype=np.int32), [0, 0, 0])
     assert np.array_equal(ints, model.forward_dynamics([0.0, 1.0, 1.0], [0.0] * 3, [0.0] * 3))
 
-    # A batch: strided rows, a Fortran-order array, a column slice, a read-only array.
+    # A batch: strided rows, a Fortran-order array, a column slice, a
+    # read-only array, lists, big-endian bytes, negative strides.
     spread = np.zeros((2 * len(q), 3))
     spread[::2] = q
     columns = np.zeros((len(qd), 5))
@@ -180,6 +182,7 @@ def test_every_argument_form_gives_the_same_numbers(states):
     assert np.array_equal(model.forward_dynamics(spread[::2], np.asfortranarray(qd), tau), expected)
     assert np.array_equal(model.forward_dynamics(q, columns[:, 1:4], ro), expected)
     assert np.array_equal(model.forward_dynamics(q.tolist(), qd.astype(">f8"), tau), expected)
+    assert np.array_equal(model.forward_dynamics(q[::-1].copy()[::-1], qd, tau[:, ::-1].copy()[:, ::-1]), expected)
     # Results are fresh C-order float64 arrays that own their memory.
     for out in (model.forward_dynamics(q[7], qd[7], tau[7]), expected, model.mass_matrix(q)):
         assert out.dtype == np.float64 and out.flags.c_contiguous and out.flags.owndata
