@@ -52,16 +52,24 @@ def per_call(f, number, repeat=7):
     return statistics.median(times), min(times)
 
 
-def cli_run_time(cli, repeat):
-    """The CLI's own "simulated ... in X s wall clock" for the default experiment."""
-    times = []
+def run_against_cli(sc, cli, repeat):
+    """`sc.run()` and `spw simulate` of the default experiment, taken in
+    turn (so that a change of load falls on both alike): the medians and
+    minima of the Python run's wall clock and of the CLI's own "simulated
+    ... in X s wall clock" figure, and the median CPU time of the Python run."""
+    py, py_cpu, cli_times = [], [], []
     with tempfile.TemporaryDirectory() as out:
         for _ in range(repeat):
+            start, start_cpu = time.perf_counter(), time.process_time()
+            sc.run()
+            py.append(time.perf_counter() - start)
+            py_cpu.append(time.process_time() - start_cpu)
             text = subprocess.run(
                 [cli, "simulate", "--no-figures", "--out", out], capture_output=True, text=True, check=True
             ).stdout
-            times.append(float(re.search(r"simulated .* in ([0-9.]+) s wall clock", text).group(1)))
-    return statistics.median(times), min(times)
+            cli_times.append(float(re.search(r"simulated .* in ([0-9.]+) s wall clock", text).group(1)))
+    med = statistics.median
+    return (med(py), min(py), med(py_cpu)), (med(cli_times), min(cli_times))
 
 
 def load():
@@ -117,11 +125,10 @@ def main():
     med, best = per_call(f, 50)
     rows.append(("Plant.advance, 1 ms, paper integrator (RK4 at 1 ms: 1 step)", med / calls, best / calls, 5e-6, per_call.cpu / calls))
 
-    py_med, py_best = per_call(lambda: sc.run(), 1, repeat=7)
-    rows.append(("Scenario.run(), the default experiment", py_med, py_best, None, per_call.cpu))
     cli = os.environ.get("SPW_BIN") or str(ROOT / "target" / "release" / "spw")
-    cli_med, cli_best = cli_run_time(cli, 7)
-    rows.append(("`spw simulate` of the same (its own wall-clock figure)", cli_med, cli_best, None, None))
+    (py_med, py_best, py_cpu), (cli_med, cli_best) = run_against_cli(sc, cli, 9)
+    rows.append(("Scenario.run(), the default experiment", py_med, py_best, None, py_cpu))
+    rows.append(("`spw simulate` of the same, in turn with it (its own wall-clock figure)", cli_med, cli_best, None, None))
 
     def fmt(s):
         return f"{s * 1e6:.2f} us" if s < 1e-3 else f"{s * 1e3:.1f} ms"
