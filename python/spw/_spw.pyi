@@ -172,6 +172,8 @@ class Scenario:
     @property
     def name(self) -> str: ...
     def run(self) -> RunResult: ...
+    def warnings(self) -> list[str]:
+        """What may make the run's numbers mean less than they seem (e.g. an RK4 step too long for the friction)."""
     def reference(self, t: ArrayLike) -> dict[str, FloatArray]:
         """q, qd, qdd (rad, rad/s, rad/s^2) and p (m) of the reference at times t (s)."""
 

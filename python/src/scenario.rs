@@ -211,6 +211,14 @@ impl PyScenario {
         &self.scenario.name
     }
 
+    /// What may make this scenario's numbers mean less than they seem (a
+    /// list of str; empty when nothing): today, an RK4 step outside RK4's
+    /// stability region for the plant's friction. `spw simulate` prints the
+    /// same lines to stderr; here they are returned, not printed.
+    fn warnings(&self) -> PyResult<Vec<String>> {
+        self.scenario.warnings().map_err(to_py)
+    }
+
     /// Runs the scenario to its end (or until it fails) without the GIL;
     /// returns a `RunResult`. Bad settings or a reference that fails its
     /// pre-run check raise; a failure during the run stops it with the log kept.

@@ -41,6 +41,23 @@ def test_default_run_equals_spw_simulate(cli, tmp_path):
     assert spw.Scenario.load(PAPER).to_toml() == sc.to_toml()
 
 
+def test_warnings_are_the_lines_spw_simulate_prints(cli, tmp_path):
+    sc = spw.Scenario.default()
+    assert sc.warnings() == []
+    sc.set("sim.duration", 0.2)
+    sc.set("plant.friction.coulomb", [0.005, 0.005, 0.005])
+    warnings = sc.warnings()
+    assert len(warnings) == 1 and "sim.integrator.step <= 2.00e-4 s" in warnings[0]
+    path = tmp_path / "friction.toml"
+    path.write_text(sc.to_toml())
+    printed = subprocess.run([cli, "simulate", str(path), "--out", str(tmp_path / "out"), "--no-figures"],
+                             check=True, capture_output=True, text=True, cwd=ROOT).stderr
+    assert [line.removeprefix("warning: ") for line in printed.splitlines()
+            if line.startswith("warning: ")] == warnings
+    sc.set("sim.integrator.step", 2e-4)
+    assert sc.warnings() == []
+
+
 def test_set_then_run_equals_the_file_spw_writes(cli, tmp_path):
     sc = spw.Scenario.load(PAPER)
     # A new kind replaces the whole table (the rule of scenario files).
