@@ -37,3 +37,20 @@ fn report_html_default_written(b: divan::Bencher) {
     });
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// What `spw simulate` adds: the page built and written into the run's
+/// staging folder as its other files are (the folder is renamed into place
+/// whole when every file is written, so the page is not fsync'd on its own).
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn report_html_default_staged(b: divan::Bencher) {
+    let scenario = Scenario::default();
+    let out = scenario.run(&mut |_| {}).unwrap();
+    let dir = std::env::temp_dir().join(format!("spw-bench-staged-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("report.html");
+    b.bench(|| {
+        let page = spw::report::html::simulate_page(&scenario, &out).unwrap();
+        std::fs::write(&path, page.as_bytes()).unwrap();
+    });
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -55,10 +55,53 @@
     return { tickvals: vals, ticktext: text };
   }
 
-  function markReady() {
-    // When, after navigation started (ms): what the start-up benchmark reads.
-    document.body.setAttribute("data-ready-ms", String(Math.round(performance.now())));
-    document.body.setAttribute("data-ready", "1");
+  // When, after navigation started (ms): what the start-up benchmark reads
+  // (docs/report.md defines each).
+  function mark(name) {
+    if (document.body.hasAttribute("data-" + name)) return;
+    document.body.setAttribute("data-" + name + "-ms", String(Math.round(performance.now())));
+    document.body.setAttribute("data-" + name, "1");
+  }
+  // The page's controls and hooks work (nothing drawn by WebGL yet).
+  const markInteractive = () => mark("interactive");
+  // The 3D view (or, on a sweep's page, every plot) is drawn too.
+  const markReady = () => { markInteractive(); mark("ready"); };
+
+  // Drawing one view at a time, in the order given, but those on screen
+  // first: each plotly graph (the WebGL scenes above all) holds the page's
+  // thread while it is created, so the page paints its controls first and
+  // creates what is off screen last. Which graphs are on screen (or within
+  // 200 px of it) is read when the next one is chosen, so a graph scrolled
+  // into view jumps the queue. Each job: { div, draw } (draw returns a
+  // promise), and `then`, run when it is drawn.
+  function lazyQueue() {
+    const jobs = [];
+    let busy = false;
+    const onScreen = (div) => {
+      const r = div.getBoundingClientRect();
+      return r.bottom >= -200 && r.top <= window.innerHeight + 200;
+    };
+    function pump() {
+      if (busy) return;
+      busy = true;
+      // A frame first, so the browser paints what is there (and applies a
+      // scroll) before the next graph holds the thread.
+      requestAnimationFrame(() => setTimeout(() => {
+        const left = jobs.filter((j) => !j.done);
+        const job = left.find((j) => onScreen(j.div)) || left[0];
+        if (!job) { busy = false; return; }
+        job.draw().then(() => {
+          job.done = true;
+          busy = false;
+          if (job.then) job.then();
+          pump();
+        });
+      }, 0));
+    }
+    return {
+      add(div, draw, then) { jobs.push({ div: div, draw: draw, then: then, done: false }); },
+      start: pump,
+    };
   }
 
   // ------------------------------------------------------------- runs
@@ -167,9 +210,11 @@
       legend: { x: 0, y: 1, bgcolor: "rgba(255,255,255,0.7)" },
       scene: {
         aspectmode: "data",
-        xaxis: { title: { text: "x [mm]" }, range: [-span, span] },
-        yaxis: { title: { text: "y [mm]" }, range: [-span, span] },
-        zaxis: { title: { text: "z [mm]" }, range: [-10, 1.1 * span] },
+        // Few ticks: the scene turns every label into a mesh at its creation,
+        // a good part of its set-up time under software WebGL.
+        xaxis: { title: { text: "x [mm]" }, range: [-span, span], nticks: 5 },
+        yaxis: { title: { text: "y [mm]" }, range: [-span, span], nticks: 5 },
+        zaxis: { title: { text: "z [mm]" }, range: [-10, 1.1 * span], nticks: 5 },
         aspectratio: { x: 1, y: 1, z: 1 },
         camera: { eye: { x: 1.5, y: -1.5, z: 0.9 } },
       },
@@ -192,7 +237,16 @@
       return t - a[lo] <= a[hi] - t ? lo : hi;
     }
 
+    let viewDrawn = false;
     function frameUpdate() {
+      const { upd, idx } = frameArrays();
+      tShow.textContent = "t = " + runs[0].times[nearest(runs[0], current)] + " s";
+      if (viewDrawn) Plotly.restyle(view, upd, idx);
+    }
+
+    // The moving parts at the current time, for Plotly.restyle (and the
+    // first drawing); sets each run's state hooks.
+    function frameArrays() {
       const upd = { x: [], y: [], z: [] };
       const idx = [];
       const push = (i, xs, ys, zs) => { idx.push(i); upd.x.push(xs); upd.y.push(ys); upd.z.push(zs); };
@@ -229,8 +283,7 @@
         states[ri].textContent = "t = " + r.times[k] + " s, p = [" +
           r.pos[k].split(" ").map((s) => (Number(s) * 1e3).toFixed(4)).join(", ") + "] mm";
       });
-      tShow.textContent = "t = " + runs[0].times[nearest(runs[0], current)] + " s";
-      Plotly.restyle(view, upd, idx);
+      return { upd: upd, idx: idx };
     }
 
     const fuzzyUpdates = [];
@@ -276,12 +329,23 @@
       requestAnimationFrame(tick);
     });
 
-    Plotly.newPlot(view, traces, layout3d, CONFIG).then(() => {
-      setTime(t0, false);
+    const queue = lazyQueue();
+    // The 3D view, drawn at the current time (no redraw after it).
+    const waiting = el("p", { class: "waiting", text: "drawing the 3D view…" });
+    view.appendChild(waiting);
+    queue.add(view, () => {
+      waiting.remove();
+      const { upd, idx } = frameArrays();
+      idx.forEach((n, k) => Object.assign(traces[n], { x: upd.x[k], y: upd.y[k], z: upd.z[k] }));
+      return Plotly.newPlot(view, traces, layout3d, CONFIG);
+    }, () => {
+      viewDrawn = true;
+      frameUpdate(); // the scrubber may have moved while it was drawn
       markReady();
     });
 
-    // The 2D plots, drawn after the 3D view so the page is usable at once.
+    // The 2D plots: their frames laid out at once, each drawn when its turn
+    // or its scrolling into view comes.
     const grid = el("div", { class: "plots" });
     app.appendChild(el("h2", { text: "Plots (drag to zoom, double-click to reset, click a legend entry to hide a trace)" }));
     app.appendChild(grid);
@@ -290,63 +354,64 @@
       line: { color: "#b00020", width: 2, dash: "dot" },
     }));
     const specs = DATA.plots;
-    const drawPlot = (i) => {
-      if (i >= specs.length) return;
-      const s = specs[i];
+    let plotsLeft = specs.length;
+    for (const s of specs) {
       const div = el("div", { class: "plot", id: "plot-" + s.id });
       grid.appendChild(el("div", { class: "panel" }, [div]));
-      const data = s.traces.map((tr, k) => ({
-        type: "scatter", mode: "lines", name: tr.name, x: runs[tr.run].traceT, y: f32(tr.y),
-        line: { dash: tr.dash, width: 1.8, color: tr.group === "desired" ? "#000" : COLOURS[(runs.length > 1 ? tr.run : k) % 7] },
-        legendgroup: tr.group || undefined,
-        hovertemplate: "%{y:.6g}<extra>" + tr.name + "</extra>",
-      }));
-      const layout = {
-        font: FONT, title: { text: s.title, font: { size: 14 } }, margin: { l: 70, r: 20, t: 40, b: 45 },
-        xaxis: { title: { text: "time t [s]" } },
-        yaxis: { title: { text: s.y_title }, type: s.log ? "log" : "linear", exponentformat: "power" },
-        hovermode: "x unified", legend: { orientation: "h", y: -0.22 },
-        shapes: [{ type: "line", xref: "x", yref: "paper", x0: current, x1: current, y0: 0, y1: 1, line: { color: "#888", width: 1.5 } }].concat(stopShapes),
-      };
-      if (s.log) {
-        layout.updatemenus = [{
-          type: "buttons", direction: "right", x: 1, y: 1.18, xanchor: "right", showactive: true, active: 0,
-          buttons: [
-            { label: "log", method: "relayout", args: [{ "yaxis.type": "log" }] },
-            { label: "linear", method: "relayout", args: [{ "yaxis.type": "linear" }] },
-          ],
-        }];
-      }
-      Plotly.newPlot(div, data, layout, CONFIG).then(() => {
-        plotDivs.push(div);
-        if (i + 1 === specs.length) {
-          document.body.setAttribute("data-plots-ready", "1");
-          setTimeout(drawFuzzy, 0);
+      const draw = () => {
+        const data = s.traces.map((tr, k) => ({
+          type: "scatter", mode: "lines", name: tr.name, x: runs[tr.run].traceT, y: f32(tr.y),
+          line: { dash: tr.dash, width: 1.8, color: tr.group === "desired" ? "#000" : COLOURS[(runs.length > 1 ? tr.run : k) % 7] },
+          legendgroup: tr.group || undefined,
+          hovertemplate: "%{y:.6g}<extra>" + tr.name + "</extra>",
+        }));
+        const layout = {
+          font: FONT, title: { text: s.title, font: { size: 14 } }, margin: { l: 70, r: 20, t: 40, b: 45 },
+          xaxis: { title: { text: "time t [s]" } },
+          yaxis: { title: { text: s.y_title }, type: s.log ? "log" : "linear", exponentformat: "power" },
+          hovermode: "x unified", legend: { orientation: "h", y: -0.22 },
+          shapes: [{ type: "line", xref: "x", yref: "paper", x0: current, x1: current, y0: 0, y1: 1, line: { color: "#888", width: 1.5 } }].concat(stopShapes),
+        };
+        if (s.log) {
+          layout.updatemenus = [{
+            type: "buttons", direction: "right", x: 1, y: 1.18, xanchor: "right", showactive: true, active: 0,
+            buttons: [
+              { label: "log", method: "relayout", args: [{ "yaxis.type": "log" }] },
+              { label: "linear", method: "relayout", args: [{ "yaxis.type": "linear" }] },
+            ],
+          }];
         }
-        setTimeout(() => drawPlot(i + 1), 0);
+        return Plotly.newPlot(div, data, layout, CONFIG);
+      };
+      queue.add(div, draw, () => {
+        plotDivs.push(div);
+        // The cursor where the scrubber is now.
+        Plotly.relayout(div, { "shapes[0].x0": current, "shapes[0].x1": current });
+        if (--plotsLeft === 0) document.body.setAttribute("data-plots-ready", "1");
       });
-    };
-    setTimeout(() => drawPlot(0), 0);
+    }
 
     // The rule viewer and control surfaces of each fuzzy run, after the plots.
     const fuzzyRuns = runs.map((r, i) => [r, i]).filter(([r]) => r.fuzzy);
-    function drawFuzzy() {
-      const jobs = [];
-      for (const [r, i] of fuzzyRuns) {
-        const section = el("div", {});
-        app.appendChild(section);
-        jobs.push(...fuzzyView(r, i, section, runs.length > 1, fuzzyUpdates));
-      }
-      const next = (k) => {
-        if (k >= jobs.length) {
-          for (const f of fuzzyUpdates) f(current);
-          document.body.setAttribute("data-fuzzy-ready", "1");
-          return;
-        }
-        jobs[k]().then(() => setTimeout(() => next(k + 1), 0));
-      };
-      next(0);
+    const fuzzyJobs = [];
+    for (const [r, i] of fuzzyRuns) {
+      const section = el("div", {});
+      app.appendChild(section);
+      fuzzyJobs.push(...fuzzyView(r, i, section, runs.length > 1, fuzzyUpdates));
     }
+    // The hooks and the controls work before anything is drawn: the page
+    // is interactive once plotly.js is parsed and this script has run.
+    setTime(t0, false);
+    markInteractive();
+    let fuzzyLeft = fuzzyJobs.length;
+    for (const job of fuzzyJobs) {
+      queue.add(job.div, job.draw, () => {
+        job.after(current);
+        if (--fuzzyLeft === 0) document.body.setAttribute("data-fuzzy-ready", "1");
+      });
+    }
+    if (!fuzzyJobs.length) document.body.setAttribute("data-fuzzy-ready", "1");
+    queue.start();
   }
 
   function summaryTable(runs) {
@@ -374,12 +439,34 @@
     const times = F.t_text.split(";");
     const tnum = times.map(Number);
     const R = F.n_rules, NI = F.inputs.length, NO = F.outputs.length;
-    const inp = f64(F.frame_inputs), fir = f64(F.frame_firing);
+    const inp = f64(F.frame_inputs);
     const out = f64(F.frame_outputs), gains = f64(F.frame_gains);
-    const sets = F.frame_sets ? u16(F.frame_sets) : new Uint16Array(0);
     const outX = F.outputs.map((o) => f32(o.x));
     const NP = outX[0].length;
-    const hasSets = sets.length === F.frames * 3 * NO * NP;
+    // Firing strengths travel sparse (the rules that fire): made dense here.
+    const fir = new Float64Array(F.frames * 3 * R);
+    {
+      const count = u16(F.frame_fired), rule = u16(F.frame_fired_rules), w = f64(F.frame_firing);
+      let n = 0;
+      count.forEach((c, fj) => { for (let i = 0; i < c; i++, n++) fir[fj * R + rule[n]] = w[n]; });
+    }
+    // Aggregated sets travel as their non-zero spans: made whole here.
+    const spans = F.frame_set_spans ? u16(F.frame_set_spans) : new Uint16Array(0);
+    const hasSets = spans.length === F.frames * 3 * NO * 2;
+    const sets = new Uint16Array(hasSets ? F.frames * 3 * NO * NP : 0);
+    if (hasSets) {
+      const packed = u16(F.frame_sets);
+      let n = 0;
+      for (let s = 0; s < spans.length / 2; s++) {
+        const first = spans[2 * s], len = spans[2 * s + 1];
+        sets.set(packed.subarray(n, n + len), s * NP + first);
+        n += len;
+      }
+    }
+    // Sugeno: every rule's crisp output z per frame, joint and output.
+    const ruleZ = F.frame_rule_outputs ? f32(F.frame_rule_outputs) : new Float32Array(0);
+    const sugeno = F.kind === "sugeno" && ruleZ.length === F.frames * 3 * NO * R;
+    const zAt = (k, j, o) => ruleZ.subarray(((3 * k + j) * NO + o) * R, ((3 * k + j) * NO + o + 1) * R);
     const JOINTS = [0, 1, 2];
     const who = several ? " (" + run.label + ")" : "";
     section.appendChild(el("h2", {
@@ -412,13 +499,16 @@
       return d;
     };
     const base = { font: FONT, margin: { l: 70, r: 20, t: 40, b: 95 } };
+    // Each graph drawn when its turn comes (lazyQueue), then brought to the
+    // shown sample.
     const jobs = [];
+    const job = (div, draw) => jobs.push({ div: div, draw: draw, after: (t) => { shown = -1; update(t); } });
     const rgba = (hex, a) => "rgba(" + [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16)).join(",") + "," + a + ")";
 
     // Firing strengths: one row of cells per joint, one column per rule.
     const firingDiv = mk("rules-firing-" + ri, 260);
     const ruleNo = Array.from({ length: R }, (_, k) => k + 1);
-    jobs.push(() => Plotly.newPlot(firingDiv, JOINTS.map((j) => ({
+    job(firingDiv, () => Plotly.newPlot(firingDiv, JOINTS.map((j) => ({
       type: "scatter", mode: "markers", name: "joint " + (j + 1), x: ruleNo, y: ruleNo.map(() => "joint " + (j + 1)),
       customdata: F.rules, showlegend: false,
       marker: { symbol: "square", size: Math.max(4, Math.min(14, 560 / R)), color: new Array(R).fill(0), cmin: 0, cmax: 1,
@@ -442,7 +532,7 @@
         type: "scatter", mode: "lines", name: "joint " + (j + 1), x: [0, 0], y: [0, 1],
         line: { color: COLOURS[j], width: 2.5, dash: DASH[j] }, hovertemplate: v.name + " = %{x:.6g}<extra>joint " + (j + 1) + "</extra>",
       }));
-      jobs.push(() => Plotly.newPlot(d, terms.concat(marks), Object.assign({}, base, {
+      job(d, () => Plotly.newPlot(d, terms.concat(marks), Object.assign({}, base, {
         title: { text: "input " + (a + 1) + " '" + v.name + "': its terms and each joint's value", font: { size: 14 } },
         xaxis: { title: { text: v.name + " (scaled, universe [" + v.range.join(", ") + "])" }, range: v.range },
         yaxis: { title: { text: "degree of membership" }, range: [0, 1.12] },
@@ -461,19 +551,37 @@
     const outputDivs = F.outputs.map((v, o) => {
       const d = mk("rules-output-" + ri + "-" + o, 300);
       const x = outX[o];
-      const areas = JOINTS.map((j) => ({
+      // Sugeno: each rule's output z as a spike of its firing strength.
+      const areas = sugeno ? JOINTS.map((j) => ({
+        type: "scatter", mode: "lines+markers", name: "joint " + (j + 1) + " rule outputs", x: [], y: [],
+        line: { color: COLOURS[j], width: 2 }, marker: { size: 5, color: COLOURS[j] }, connectgaps: false,
+        hovertemplate: "z = %{x:.6g}, firing %{y:.4f}<extra>joint " + (j + 1) + "</extra>",
+      })) : JOINTS.map((j) => ({
         type: "scatter", mode: "lines", name: "joint " + (j + 1) + " aggregate", x: x, y: new Array(NP).fill(0),
         fill: "tozeroy", fillcolor: rgba(COLOURS[j], 0.18), line: { color: COLOURS[j], width: 1.5, dash: DASH[j] },
         hovertemplate: "%{y:.4f}<extra>joint " + (j + 1) + "</extra>", visible: hasSets ? true : "legendonly",
       }));
+      // A linear consequent may leave the output's range: show every z.
+      let range = v.range.slice();
+      if (sugeno) {
+        for (let k = 0; k < F.frames; k++) {
+          for (const j of JOINTS) {
+            for (const z of zAt(k, j, o)) {
+              if (Number.isFinite(z)) { range[0] = Math.min(range[0], z); range[1] = Math.max(range[1], z); }
+            }
+          }
+        }
+      }
       const marks = JOINTS.map((j) => ({
         type: "scatter", mode: "lines", name: "joint " + (j + 1) + " " + v.name, x: [0, 0], y: [0, 1],
         line: { color: COLOURS[j], width: 2.5, dash: DASH[j] }, hovertemplate: v.name + " = %{x:.6g}<extra>joint " + (j + 1) + "</extra>",
       }));
-      jobs.push(() => Plotly.newPlot(d, areas.concat(marks), Object.assign({}, base, {
-        title: { text: "output " + (o + 1) + " '" + v.name + "': aggregated set and crisp value (" + F.defuzzification + ")", font: { size: 14 } },
-        xaxis: { title: { text: v.name + " (universe [" + v.range.join(", ") + "])" }, range: v.range },
-        yaxis: { title: { text: "degree of membership" }, range: [0, 1.12] },
+      job(d, () => Plotly.newPlot(d, areas.concat(marks), Object.assign({}, base, {
+        title: { text: sugeno
+          ? "output " + (o + 1) + " '" + v.name + "': each rule's output, height its firing strength; the " + F.defuzzification + " of them"
+          : "output " + (o + 1) + " '" + v.name + "': aggregated set and crisp value (" + F.defuzzification + ")", font: { size: 14 } },
+        xaxis: { title: { text: v.name + " (universe [" + v.range.join(", ") + "])" }, range: range },
+        yaxis: { title: { text: sugeno ? "firing strength" : "degree of membership" }, range: [0, 1.12] },
         legend: { orientation: "h", y: -0.3 },
       }), CONFIG));
       return d;
@@ -485,7 +593,7 @@
       const z = f32(s.z), nx = s.x.length, zs = [];
       for (let j = 0; j < s.y.length; j++) zs.push(Array.from(z.subarray(j * nx, (j + 1) * nx)));
       const v = F.outputs[o], a = F.inputs[0].name, b = F.inputs[1].name;
-      jobs.push(() => Plotly.newPlot(d, [
+      job(d, () => Plotly.newPlot(d, [
         { type: "surface", name: v.name, x: s.x, y: s.y, z: zs, colorscale: "Viridis", opacity: 0.9,
           colorbar: { title: { text: v.name }, len: 0.8 },
           hovertemplate: a + " %{x:.3g}, " + b + " %{y:.3g}: " + v.name + " %{z:.4g}<extra></extra>" },
@@ -516,8 +624,8 @@
     function update(t) {
       const k = nearestFrame(t);
       if (k === shown) return;
-      if (!divs.every((d) => d.layout)) return; // not drawn yet
       shown = k;
+      const drawn = (d) => Boolean(d.layout); // graphs not drawn yet get it when drawn
       const at = (arr, n, j) => Array.from(arr.subarray((3 * k + j) * n, (3 * k + j + 1) * n));
       const X = JOINTS.map((j) => at(inp, NI, j)), W = JOINTS.map((j) => at(fir, R, j));
       const Y = JOINTS.map((j) => at(out, NO, j)), G = JOINTS.map((j) => at(gains, 2, j));
@@ -530,14 +638,27 @@
         const vals = [].concat(X[j], Y[j], G[j]);
         vals.forEach((v, c) => { cells[j][c + 1].textContent = Number.isFinite(v) ? v.toPrecision(6) : "-"; });
       });
-      Plotly.restyle(firingDiv, { "marker.color": W }, JOINTS);
+      if (drawn(firingDiv)) Plotly.restyle(firingDiv, { "marker.color": W }, JOINTS);
       inputDivs.forEach(({ div, first }, a) => {
+        if (!drawn(div)) return;
         Plotly.restyle(div, { x: JOINTS.map((j) => [X[j][a], X[j][a]]) }, JOINTS.map((j) => first + j));
       });
       outputDivs.forEach((d, o) => {
+        if (!drawn(d)) return;
         const upd = { x: JOINTS.map((j) => [Y[j][o], Y[j][o]]) };
         Plotly.restyle(d, upd, JOINTS.map((j) => 3 + j));
-        if (hasSets) {
+        if (sugeno) {
+          const xs = [], ys = [];
+          for (const j of JOINTS) {
+            const z = zAt(k, j, o), px = [], py = [];
+            for (let r = 0; r < R; r++) {
+              if (!Number.isFinite(z[r]) || W[j][r] === 0) continue;
+              px.push(z[r], z[r], null); py.push(0, W[j][r], null);
+            }
+            xs.push(px); ys.push(py);
+          }
+          Plotly.restyle(d, { x: xs, y: ys }, JOINTS);
+        } else if (hasSets) {
           const ys = JOINTS.map((j) => {
             const off = ((3 * k + j) * NO + o) * NP;
             return Array.from(sets.subarray(off, off + NP), (q) => q / 65535);
@@ -546,6 +667,7 @@
         }
       });
       surfaceDivs.forEach((d, o) => {
+        if (!drawn(d)) return;
         Plotly.restyle(d, { x: [X.map((x) => x[0])], y: [X.map((x) => x[1])], z: [Y.map((y) => y[o])] }, [1]);
       });
     }

@@ -17,7 +17,9 @@ use serde_json::{Value, json};
 use super::html::{b64_f32, b64_f64, decimate};
 use crate::control::{ControllerConfig, FuzzyGains};
 use crate::error::{Context, Result, ensure};
-use crate::fuzzy::{CompiledSystem, FisKind, FuzzySystem, Resolution, membership_curves};
+use crate::fuzzy::{
+    CompiledSystem, FisKind, FuzzySystem, MembershipFunction, Resolution, membership_curves,
+};
 use crate::scenario::Scenario;
 use crate::sim::LogRow;
 
@@ -116,11 +118,42 @@ fn aggregate(def: &FuzzySystem, tables: &[Vec<Vec<f64>>], firing: &[f64], out: &
     }
 }
 
+/// Little-endian `u16` values in base64 (a `Uint16Array`).
+fn u16_base64(values: &[u16]) -> String {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    super::html::base64(&bytes)
+}
+
+/// Each rule's crisp output `z` for each output of a Sugeno system at
+/// inputs `x` (a constant, or `p . x + p_0` for a linear consequent), as
+/// [`crate::fuzzy::rule_view`] gives them; NaN for a don't-care consequent.
+/// Appended output by output, rules in order.
+fn sugeno_outputs(def: &FuzzySystem, x: &[f64], out: &mut Vec<f64>) {
+    for (o, v) in def.outputs.iter().enumerate() {
+        for rule in &def.rules {
+            let k = rule.consequent[o];
+            let z = if k == 0 {
+                f64::NAN
+            } else {
+                match &v.terms[k.unsigned_abs() as usize - 1].mf {
+                    MembershipFunction::Constant(c) => *c,
+                    MembershipFunction::Linear(p) => {
+                        x.iter().zip(p).map(|(x, c)| x * c).sum::<f64>() + p[x.len()]
+                    }
+                    MembershipFunction::Shape(_) => f64::NAN,
+                }
+            };
+            out.push(z);
+        }
+    }
+}
+
 /// The page's data of the rule viewer and control surfaces of a run: the
 /// system (rule texts, input terms, surfaces) and, at `max_frames` evenly
 /// spread logged samples, per joint the inputs, every rule's firing
-/// strength, the crisp outputs, the logged gains and (Mamdani) the
-/// aggregated sets.
+/// strength, the crisp outputs, the logged gains, and the aggregated sets
+/// (Mamdani) or every rule's crisp output `z` (Sugeno: drawn as spikes of
+/// its firing strength, whose weighted average or sum is the output).
 pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> Result<Value> {
     let sys = &tuning.system;
     let def = sys.system();
@@ -157,7 +190,10 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
         Vec::new(),
         Vec::new(),
     );
+    let (mut fired_count, mut fired_rule): (Vec<u16>, Vec<u16>) = (Vec::new(), Vec::new());
     let mut set_bytes: Vec<u8> = Vec::new();
+    let mut set_spans: Vec<u16> = Vec::new();
+    let mut rule_z: Vec<f64> = Vec::new();
     let mut count = 0;
     for i in decimate(rows.len(), max_frames) {
         let row = &rows[i];
@@ -176,19 +212,35 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
                 .with_context(|| format!("the rule viewer at t = {} s, joint {}", row.t, j + 1))?;
             let w = ws.firing();
             inputs.extend_from_slice(x);
-            firing.extend_from_slice(w);
+            // Sparse: few of the rules fire at once (at most 4 of the
+            // default 49), so only the firing ones travel, as (rule, strength).
+            let fired = w.iter().enumerate().filter(|(_, v)| **v != 0.0);
+            fired_count.push(fired.clone().count() as u16);
+            for (k, &v) in fired {
+                fired_rule.push(k as u16);
+                firing.push(v);
+            }
             crisp.extend_from_slice(&outputs);
             let g = row.gains.map_or([f64::NAN; 2], |g| [g.kp[j], g.kd[j]]);
             gains.extend_from_slice(&g);
             if mamdani {
                 aggregate(def, &tables, w, &mut sets);
                 for set in &sets {
-                    for &v in set {
-                        // Membership degrees in [0, 1] to 1/65535: far below a pixel.
-                        let q = (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
-                        set_bytes.extend_from_slice(&q.to_le_bytes());
+                    // Membership degrees in [0, 1] to 1/65535: far below a pixel.
+                    let q: Vec<u16> = set
+                        .iter()
+                        .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)
+                        .collect();
+                    // Only the span between the first and last non-zero point.
+                    let first = q.iter().position(|&v| v != 0).unwrap_or(q.len());
+                    let last = q.iter().rposition(|&v| v != 0).map_or(first, |l| l + 1);
+                    set_spans.extend_from_slice(&[first as u16, (last - first) as u16]);
+                    for v in &q[first..last] {
+                        set_bytes.extend_from_slice(&v.to_le_bytes());
                     }
                 }
+            } else {
+                sugeno_outputs(def, x, &mut rule_z);
             }
         }
     }
@@ -249,10 +301,20 @@ pub fn fuzzy_json(tuning: &FuzzyTuning, rows: &[LogRow], max_frames: usize) -> R
         "frames": count,
         "t_text": t_text,
         "frame_inputs": b64_f64(inputs),
+        // Per frame and joint: how many rules fire; then each one's index
+        // and strength, in rule order.
+        "frame_fired": u16_base64(&fired_count),
+        "frame_fired_rules": u16_base64(&fired_rule),
         "frame_firing": b64_f64(firing),
         "frame_outputs": b64_f64(crisp),
         "frame_gains": b64_f64(gains),
+        // Per frame, joint and output: the first point and the length of
+        // the set's non-zero span, then those points (16-bit fractions of 1).
+        "frame_set_spans": u16_base64(&set_spans),
         "frame_sets": super::html::base64(&set_bytes),
+        // Sugeno: per frame, joint, output and rule, the rule's output z
+        // (f32: for drawing; NaN for a don't care).
+        "frame_rule_outputs": b64_f32(rule_z),
     }))
 }
 
@@ -296,6 +358,148 @@ mod tests {
         // The one frame: joint 1's inputs E = 150 * 0.01 = 1.5, EC = 15 * -0.1 = -1.5.
         assert_eq!(tuning.inputs(&row, 0), [1.5, -1.5]);
         assert_eq!(v["frames"], 1);
+    }
+
+    /// A Sugeno system's page data: every rule's output `z` at each frame is
+    /// the library's Rule Viewer's (`sugeno_output`), and the firing-weighted
+    /// average of those spikes is the crisp output the page shows.
+    #[test]
+    fn sugeno_rule_outputs_equal_the_rule_viewers() {
+        use crate::fuzzy::{DefuzzMethod, Term};
+        let mut def = default_self_tuning();
+        def.kind = FisKind::Sugeno;
+        def.defuzz_method = DefuzzMethod::Wtaver;
+        // Constant consequents for dKp, linear ones for dKd.
+        for v in &mut def.outputs {
+            let n = v.terms.len();
+            v.terms = (0..n)
+                .map(|k| {
+                    let c = v.range[0] + (v.range[1] - v.range[0]) * k as f64 / (n - 1) as f64;
+                    let mf = if v.name.ends_with("p") {
+                        MembershipFunction::Constant(c)
+                    } else {
+                        MembershipFunction::Linear(vec![0.01 * k as f64, -0.02, c])
+                    };
+                    Term {
+                        name: v.terms[k].name.clone(),
+                        mf,
+                    }
+                })
+                .collect();
+        }
+        let sys = CompiledSystem::new(&def, Resolution::default()).unwrap();
+        let tuning = FuzzyTuning {
+            system: sys,
+            gains: FuzzyGains::default(),
+        };
+        let rows: Vec<LogRow> = (0..7)
+            .map(|k| {
+                let e = 0.004 * (k as f64 - 3.0);
+                LogRow {
+                    t: 0.01 * k as f64,
+                    q_ref: nalgebra::Vector3::new(e, -0.5 * e, 0.002),
+                    q: nalgebra::Vector3::zeros(),
+                    qd_ref: nalgebra::Vector3::new(0.0, 0.03 * k as f64, -0.1),
+                    qd: nalgebra::Vector3::zeros(),
+                    tau: nalgebra::Vector3::zeros(),
+                    gains: None,
+                    estimate: None,
+                    p_ref: nalgebra::Vector3::zeros(),
+                    p: nalgebra::Vector3::zeros(),
+                    task_error: 0.0,
+                    q_measured: nalgebra::Vector3::zeros(),
+                    qd_measured: nalgebra::Vector3::zeros(),
+                    saturated: false,
+                }
+            })
+            .collect();
+        let v = fuzzy_json(&tuning, &rows, 10).unwrap();
+        assert_eq!(v["kind"], "sugeno");
+        assert_eq!(v["frame_sets"], "", "no sampled sets for Sugeno");
+        assert_eq!(v["frame_set_spans"], "");
+        let decode = |key: &str| -> Vec<u8> { base64_decode(v[key].as_str().unwrap()) };
+        let z: Vec<f32> = decode("frame_rule_outputs")
+            .chunks(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        let crisp: Vec<f64> = decode("frame_outputs")
+            .chunks(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        let r = def.rules.len();
+        assert_eq!(z.len(), rows.len() * 3 * 2 * r);
+        // The sparse firing strengths, made dense again.
+        let u16s = |key: &str| -> Vec<u16> {
+            decode(key)
+                .chunks(2)
+                .map(|b| u16::from_le_bytes([b[0], b[1]]))
+                .collect()
+        };
+        let (count, rule) = (u16s("frame_fired"), u16s("frame_fired_rules"));
+        let w: Vec<f64> = decode("frame_firing")
+            .chunks(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        assert_eq!(count.len(), rows.len() * 3);
+        assert_eq!(
+            (rule.len(), w.len()),
+            (count.iter().map(|&c| c as usize).sum(), rule.len())
+        );
+        let mut dense = vec![0.0; rows.len() * 3 * r];
+        let mut n = 0;
+        for (fj, &c) in count.iter().enumerate() {
+            for _ in 0..c {
+                dense[fj * r + rule[n] as usize] = w[n];
+                n += 1;
+            }
+        }
+        let mut spread = 0.0f64;
+        for (f, row) in rows.iter().enumerate() {
+            for j in 0..3 {
+                let x = tuning.inputs(row, j);
+                let view = rule_view(&tuning.system, &x, 0).unwrap();
+                let firing: Vec<f64> = view.rules.iter().map(|r| r.firing).collect();
+                assert_eq!(dense[(f * 3 + j) * r..(f * 3 + j + 1) * r], firing[..]);
+                assert!(
+                    firing.iter().filter(|&&w| w == 0.0).count() > r / 2,
+                    "sparse"
+                );
+                for o in 0..2 {
+                    let at = |k: usize| z[((f * 3 + j) * 2 + o) * r + k];
+                    let (mut num, mut den) = (0.0, 0.0);
+                    for (k, rule) in view.rules.iter().enumerate() {
+                        let want = rule.sugeno_output[o].unwrap() as f32;
+                        assert_eq!(at(k), want, "frame {f} joint {j} output {o} rule {k}");
+                        num += rule.firing * f64::from(at(k));
+                        den += rule.firing;
+                    }
+                    let shown = crisp[(f * 3 + j) * 2 + o];
+                    assert_eq!(shown, view.outputs[o].value);
+                    // The weighted average of the drawn (f32) spikes: within
+                    // f32 rounding of the output range.
+                    assert!((num / den - shown).abs() < 1e-6, "{} vs {shown}", num / den);
+                    spread = spread.max(shown.abs());
+                }
+            }
+        }
+        assert!(spread > 0.05, "the inputs should move the outputs off zero");
+    }
+
+    fn base64_decode(s: &str) -> Vec<u8> {
+        const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = Vec::new();
+        let mut acc = 0u32;
+        let mut bits = 0;
+        for c in s.bytes().filter(|&c| c != b'=') {
+            acc = (acc << 6) | ABC.iter().position(|&a| a == c).unwrap() as u32;
+            bits += 6;
+            if bits >= 8 {
+                bits -= 8;
+                out.push((acc >> bits) as u8);
+                acc &= (1 << bits) - 1;
+            }
+        }
+        out
     }
 
     /// The page's aggregated sets are the library's Rule Viewer's, exactly,

@@ -433,8 +433,12 @@ pub fn page(title: &str, data: &Value) -> String {
     } else {
         PLOTLY_GL3D_JS
     };
-    // `</` cannot end a script element from inside a JSON string when escaped.
-    let data = data.to_string().replace("</", "<\\/");
+    // `</` cannot end a script element from inside a JSON string when escaped
+    // (copied only when there is one: the data is megabytes of base64).
+    let mut data = data.to_string();
+    if data.contains("</") {
+        data = data.replace("</", "<\\/");
+    }
     let mut html = String::with_capacity(plotly.len() + data.len() + 16_384);
     html.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     let _ = writeln!(html, "<title>{}</title>", escape(title));
@@ -467,6 +471,7 @@ header h1 { font-size: 20px; margin: 4px 0; }
 main { padding: 8px 16px; }
 .row { display: flex; flex-wrap: wrap; gap: 12px; }
 .view3d { width: 640px; height: 560px; background: white; border: 1px solid #ccc; }
+.waiting { color: #777; padding: 16px; margin: 0; }
 .panel { background: white; border: 1px solid #ccc; padding: 8px; margin-bottom: 12px; }
 .controls { display: flex; align-items: center; gap: 10px; flex-wrap: wrap; margin: 6px 0; }
 .controls input[type=range] { width: 420px; }

@@ -168,6 +168,10 @@ pub struct Heatmap {
     /// Colours on a log scale of the value (all finite values must be > 0;
     /// otherwise linear).
     pub log_colour: bool,
+    /// Lines drawn over the cells, in the axes' coordinates, each with a
+    /// legend entry (e.g. the task path over a workspace map); non-finite
+    /// points break a line.
+    pub paths: Vec<(String, Vec<(f64, f64)>)>,
 }
 
 impl Heatmap {
@@ -186,15 +190,74 @@ pub struct Distributions {
 }
 
 impl Distributions {
-    /// Image size (px) as written: wider with more groups.
+    /// Most boxes side by side in one row; more groups wrap into further
+    /// rows (sharing one value axis), so the figure stays readable.
+    pub const GROUPS_PER_ROW: usize = 12;
+    /// Width of one box's slot (px), room for its label in lines.
+    pub const SLOT: u32 = 110;
+    /// Most lines a box's label wraps into (the rest shortened in the middle).
+    pub const MAX_LABEL_LINES: usize = 4;
+    /// Height of one row's plot, without its label lines (px).
+    const ROW_PLOT: u32 = 440;
+
+    /// Rows and boxes per row: the groups spread evenly over the fewest
+    /// rows of at most [`Self::GROUPS_PER_ROW`].
+    pub fn rows(&self) -> (usize, usize) {
+        let n = self.groups.len().max(1);
+        let rows = n.div_ceil(Self::GROUPS_PER_ROW);
+        (rows, n.div_ceil(rows))
+    }
+
+    /// Image width (px): at least 1000, wider with more boxes per row.
+    fn width(&self) -> u32 {
+        1000u32.max(170 + self.rows().1 as u32 * Self::SLOT)
+    }
+
+    /// The lines of each group's label as drawn, wrapped to its slot (at
+    /// least [`Self::SLOT`] px less the room for the value axis).
+    pub fn label_lines(&self) -> Vec<Vec<String>> {
+        let width = (self.width() - 170) / self.rows().1.max(1) as u32 - 10;
+        self.groups
+            .iter()
+            .map(|(name, v)| {
+                let name = if v.iter().any(|x| x.is_finite()) {
+                    name.clone()
+                } else {
+                    format!("{name} (no data)")
+                };
+                wrap_text(&name, TICK_SIZE, width, Self::MAX_LABEL_LINES)
+            })
+            .collect()
+    }
+
+    /// The values drawn on a log axis: all positive, spanning more than two
+    /// decades (on a linear axis the small ones would sit flat on zero).
+    pub fn log_scale(&self) -> bool {
+        let all = self.groups.iter().flat_map(|(_, v)| v.iter().copied());
+        match finite_range(all) {
+            Some((lo, hi)) => lo > 0.0 && hi / lo > 100.0,
+            None => false,
+        }
+    }
+
+    /// Height of the strip under each row's plot: its label lines and the
+    /// axis caption.
+    fn x_area(&self) -> u32 {
+        let lines = self.label_lines().iter().map(Vec::len).max().unwrap_or(1) as u32;
+        TICK_LABEL_GAP + lines * LABEL_LINE + 34
+    }
+
+    /// Image size (px) as written: wider with more boxes per row, taller
+    /// with more rows.
     pub fn size(&self) -> (u32, u32) {
-        let n = self.groups.len() as u32;
-        (
-            1000u32.max(160u32.saturating_add(n.saturating_mul(90))),
-            560,
-        )
+        let rows = self.rows().0 as u32;
+        let h = title_strip(&self.title) + rows * (Self::ROW_PLOT + self.x_area());
+        (self.width(), h)
     }
 }
+
+/// Height of one line of a wrapped tick label (px).
+const LABEL_LINE: u32 = 17;
 
 /// Writes `dir/stem.png` and `dir/stem.svg`.
 pub fn save_figure(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
@@ -249,6 +312,10 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 0, 0),       // black
     RGBColor(240, 228, 66),  // yellow
 ];
+
+/// Colours of paths over a heat map: vermillion, then magenta (neither is
+/// in viridis).
+const PATH_COLOURS: [RGBColor; 2] = [RGBColor(213, 94, 0), RGBColor(204, 0, 153)];
 
 /// Colour of heat-map cells with no finite value.
 const NO_VALUE: RGBColor = RGBColor(190, 190, 190);
@@ -714,6 +781,34 @@ fn fit_text_middle(text: &str, size: f64, max_width: u32) -> String {
     })
 }
 
+/// `text` broken into at most `max_lines` lines of at most `max_width` px,
+/// at spaces (a comma stays with the word before it); a word too long for a
+/// line, or what does not fit in the last line, is shortened in its middle.
+fn wrap_text(text: &str, size: f64, max_width: u32, max_lines: usize) -> Vec<String> {
+    let fits = |t: &str| text_size(t, size).0 <= max_width;
+    let words: Vec<&str> = text.split(' ').filter(|w| !w.is_empty()).collect();
+    let mut lines: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < words.len() {
+        if lines.len() + 1 == max_lines.max(1) {
+            // The last line allowed: the rest of the words, shortened.
+            lines.push(fit_text_middle(&words[k..].join(" "), size, max_width));
+            break;
+        }
+        let mut line = words[k].to_string();
+        k += 1;
+        while k < words.len() && fits(&format!("{line} {}", words[k])) {
+            line = format!("{line} {}", words[k]);
+            k += 1;
+        }
+        lines.push(fit_text_middle(&line, size, max_width));
+    }
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    lines
+}
+
 /// The longest `cut(chars, n)` (keeping `n` of the characters) that fits.
 fn shorten(
     text: &str,
@@ -757,6 +852,8 @@ struct Frame {
     right: u32,
     bottom: u32,
     y_area: u32,
+    /// Height under the plot for tick labels and the axis label.
+    x_area: u32,
 }
 
 impl Frame {
@@ -771,6 +868,7 @@ impl Frame {
             right: 25u32.max(last_x / 2 + 8),
             bottom: 10,
             y_area: TICK_LABEL_GAP + y.widest_label() + 14 + AXIS_LABEL_SIZE as u32,
+            x_area: X_AXIS_AREA,
         }
     }
 
@@ -779,7 +877,7 @@ impl Frame {
         (
             w.saturating_sub(self.left + self.right + self.y_area)
                 .max(1),
-            h.saturating_sub(self.top + self.bottom + X_AXIS_AREA)
+            h.saturating_sub(self.top + self.bottom + self.x_area)
                 .max(1),
         )
     }
@@ -794,7 +892,7 @@ impl Frame {
             .margin_left(self.left)
             .margin_right(self.right)
             .margin_bottom(self.bottom)
-            .x_label_area_size(X_AXIS_AREA)
+            .x_label_area_size(self.x_area)
             .y_label_area_size(self.y_area);
         builder
     }
@@ -1486,7 +1584,7 @@ impl Drawing for Heatmap {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
-        _svg: &SvgLines,
+        svg: &SvgLines,
     ) -> Result<()> {
         let (head, body) = root.split_vertically(title_strip(&self.title));
         draw_title(&head, &self.title, FIGURE_TITLE_SIZE)?;
@@ -1552,6 +1650,61 @@ impl Drawing for Heatmap {
             &self.y_label,
             (false, false),
         )?;
+
+        // Paths over the cells: a white halo under each line keeps it visible
+        // on every colour of the map.
+        if !self.paths.is_empty() {
+            let (px0, py0) = chart.backend_coord(&(x.lo, y.lo));
+            let (px1, py1) = chart.backend_coord(&(x.hi, y.hi));
+            let to_px = |&(vx, vy): &(f64, f64)| {
+                (
+                    f64::from(px0) + (vx - x.lo) / (x.hi - x.lo) * f64::from(px1 - px0),
+                    f64::from(py0) + (vy - y.lo) / (y.hi - y.lo) * f64::from(py1 - py0),
+                )
+            };
+            let clip = (
+                px0.min(px1),
+                py1.min(py0),
+                (px1 - px0).abs() + 1,
+                (py0 - py1).abs() + 1,
+            );
+            let mut entries = Vec::new();
+            for (k, (label, points)) in self.paths.iter().enumerate() {
+                let colour = PATH_COLOURS[k % PATH_COLOURS.len()];
+                let series = Series::new(
+                    label.clone(),
+                    points.iter().map(|p| p.0).collect(),
+                    points.iter().map(|p| p.1).collect(),
+                );
+                for run in finite_runs(&series) {
+                    for (c, w) in [(WHITE, LINE_WIDTH + 4), (colour, LINE_WIDTH + 1)] {
+                        if svg.on {
+                            let pts: Vec<(f64, f64)> = run.iter().map(to_px).collect();
+                            svg.push(&pts, c, f64::from(w), None, clip);
+                        } else {
+                            chart
+                                .draw_series(LineSeries::new(
+                                    run.iter().copied(),
+                                    c.stroke_width(w),
+                                ))
+                                .map_err(drawing_error)?;
+                        }
+                    }
+                }
+                entries.push(Entry {
+                    text: label.clone(),
+                    colour,
+                    dash: None,
+                });
+            }
+            let plot = chart.plotting_area().strip_coord_spec();
+            draw_legend(
+                &plot,
+                &entries,
+                &LegendBox::of(&entries, 1),
+                Corner::UpperLeft,
+            )?;
+        }
 
         let no_ticks = Axis {
             lo: 0.0,
@@ -1662,88 +1815,110 @@ impl Drawing for Distributions {
 
         let stats: Vec<Option<BoxStats>> =
             self.groups.iter().map(|(_, v)| BoxStats::of(v)).collect();
-        let all = self.groups.iter().flat_map(|(_, v)| v.iter().copied());
-        let (y_lo, y_hi) = padded(finite_range(all), 0.05)?;
-        let (bw, bh) = body.dim_in_pixel();
-        let y = Axis::new(y_lo, y_hi, ((bh - X_AXIS_AREA) / 45).clamp(3, 12));
-        let n = self.groups.len();
-        let slot = bw.saturating_sub(y.widest_label() + 80) / n as u32;
-        let names: Vec<String> = self
+        // A log axis draws log10 of the values (boxes are percentiles, which
+        // a monotone map keeps).
+        let log = self.log_scale();
+        let at = |v: f64| if log { v.log10() } else { v };
+        let all = self
             .groups
             .iter()
-            .zip(&stats)
-            .map(|((name, _), s)| {
-                let name = if s.is_none() {
-                    format!("{name} (no data)")
-                } else {
-                    name.clone()
-                };
-                fit_text_middle(&name, TICK_SIZE, slot.saturating_sub(8))
-            })
-            .collect();
-        let x = Axis {
-            lo: -0.5,
-            hi: n as f64 - 0.5,
-            ticks: (0..n).map(|i| i as f64).collect(),
-            labels: names,
+            .flat_map(|(_, v)| v.iter().map(|&x| at(x)));
+        let (y_lo, y_hi) = padded(finite_range(all), 0.05)?;
+        let (rows, per_row) = self.rows();
+        let labels = self.label_lines();
+        let x_area = self.x_area();
+        let y_label = if log {
+            format!("{} (log scale)", self.y_label)
+        } else {
+            self.y_label.clone()
         };
-        let frame = Frame {
-            right: 20,
-            ..Frame::around(&x, &y)
+        let y = if log {
+            Axis::log(y_lo, y_hi)
+        } else {
+            Axis::new(y_lo, y_hi, (Self::ROW_PLOT / 45).clamp(3, 12))
         };
-        let mut chart = frame
-            .chart(&body)
-            .build_cartesian_2d(x.coord(), y.coord())
-            .map_err(drawing_error)?;
-        draw_mesh(
-            &mut chart,
-            &x,
-            &y,
-            "box: 25-75 %, bar: median, whiskers: 5-95 %, dots: beyond",
-            &self.y_label,
-            (false, true),
-        )?;
+        let n = self.groups.len();
+        for (row, area) in body.split_evenly((rows, 1)).iter().enumerate() {
+            let first = row * per_row;
+            let last = n.min(first + per_row);
+            // Every row spans `per_row` slots, so boxes line up across rows.
+            let x = Axis {
+                lo: -0.5,
+                hi: per_row as f64 - 0.5,
+                ticks: (0..last - first).map(|i| i as f64).collect(),
+                labels: vec![String::new(); last - first],
+            };
+            let frame = Frame {
+                right: 20,
+                x_area,
+                ..Frame::around(&x, &y)
+            };
+            let mut chart = frame
+                .chart(area)
+                .build_cartesian_2d(x.coord(), y.coord())
+                .map_err(drawing_error)?;
+            let caption = if row + 1 == rows {
+                "box: 25-75 %, bar: median, whiskers: 5-95 %, dots: beyond"
+            } else {
+                ""
+            };
+            draw_mesh(&mut chart, &x, &y, caption, &y_label, (false, true))?;
+            // The labels, line by line under each box (plotters draws one line).
+            for (slot, lines) in labels[first..last].iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(slot as f64, y.lo));
+                for (l, line) in lines.iter().enumerate() {
+                    root.draw(&Text::new(
+                        line.clone(),
+                        (px, py + (TICK_LABEL_GAP + 2 + l as u32 * LABEL_LINE) as i32),
+                        style(TICK_SIZE).pos(Pos::new(HPos::Center, VPos::Top)),
+                    ))
+                    .map_err(drawing_error)?;
+                }
+            }
 
-        for (i, s) in stats.iter().enumerate() {
-            let Some(s) = s else { continue };
-            let c = i as f64;
-            let colour = PALETTE[i % PALETTE.len()];
-            let edge = colour.stroke_width(2);
-            let (half, cap) = (0.25, 0.12);
-            chart
-                .draw_series([
-                    Rectangle::new(
-                        [(c - half, s.p25), (c + half, s.p75)],
-                        colour.mix(0.3).filled(),
-                    ),
-                    Rectangle::new([(c - half, s.p25), (c + half, s.p75)], edge),
-                ])
-                .map_err(drawing_error)?;
-            chart
-                .draw_series(
-                    [
-                        vec![(c, s.p75), (c, s.p95)],
-                        vec![(c, s.p25), (c, s.p5)],
-                        vec![(c - cap, s.p95), (c + cap, s.p95)],
-                        vec![(c - cap, s.p5), (c + cap, s.p5)],
-                    ]
-                    .into_iter()
-                    .map(|p| PathElement::new(p, edge)),
-                )
-                .map_err(drawing_error)?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(c - half, s.p50), (c + half, s.p50)],
-                    BLACK.stroke_width(3),
-                )))
-                .map_err(drawing_error)?;
-            chart
-                .draw_series(
-                    s.outside
-                        .iter()
-                        .map(|&v| Circle::new((c, v), 3, colour.stroke_width(1))),
-                )
-                .map_err(drawing_error)?;
+            for (slot, i) in (first..last).enumerate() {
+                let Some(s) = &stats[i] else { continue };
+                let c = slot as f64;
+                let colour = PALETTE[i % PALETTE.len()];
+                let edge = colour.stroke_width(2);
+                let (half, cap) = (0.25, 0.12);
+                let (p5, p25, p50, p75, p95) =
+                    (at(s.p5), at(s.p25), at(s.p50), at(s.p75), at(s.p95));
+                chart
+                    .draw_series([
+                        Rectangle::new(
+                            [(c - half, p25), (c + half, p75)],
+                            colour.mix(0.3).filled(),
+                        ),
+                        Rectangle::new([(c - half, p25), (c + half, p75)], edge),
+                    ])
+                    .map_err(drawing_error)?;
+                chart
+                    .draw_series(
+                        [
+                            vec![(c, p75), (c, p95)],
+                            vec![(c, p25), (c, p5)],
+                            vec![(c - cap, p95), (c + cap, p95)],
+                            vec![(c - cap, p5), (c + cap, p5)],
+                        ]
+                        .into_iter()
+                        .map(|p| PathElement::new(p, edge)),
+                    )
+                    .map_err(drawing_error)?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(c - half, p50), (c + half, p50)],
+                        BLACK.stroke_width(3),
+                    )))
+                    .map_err(drawing_error)?;
+                chart
+                    .draw_series(
+                        s.outside
+                            .iter()
+                            .map(|&v| Circle::new((c, at(v)), 3, colour.stroke_width(1))),
+                    )
+                    .map_err(drawing_error)?;
+            }
         }
         Ok(())
     }

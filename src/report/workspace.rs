@@ -107,7 +107,7 @@ pub fn write_workspace(
         path.push(p);
     }
 
-    let mut summary = WorkspaceSummary::new(cond_limit, path);
+    let mut summary = WorkspaceSummary::new(cond_limit, path.clone());
     atomic_write_with(csv, |w| {
         w.write_all(b"x,y,z,reachable,cond_j,det_a\n")?;
         for (index, s) in grid.samples(mech).enumerate() {
@@ -134,7 +134,7 @@ pub fn write_workspace(
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("workspace");
-    let figures = save_workspace_figures(&grid, grid.samples(mech), dir, stem)?;
+    let figures = save_workspace_figures(&grid, grid.samples(mech), &path, dir, stem)?;
     Ok(WorkspaceReport {
         figures,
         points,
@@ -215,10 +215,13 @@ impl fmt::Display for WorkspaceReport {
 
 /// Gathers the samples of `grid` (x fastest, then y, then z, as
 /// [`WorkspaceGrid::samples`] gives them) into the two projections and
-/// writes `dir/<stem>_top.{png,svg}` and `dir/<stem>_side.{png,svg}`.
+/// writes `dir/<stem>_top.{png,svg}` and `dir/<stem>_side.{png,svg}`, with
+/// the task path `path` (platform centres, m; the paper's path for
+/// `spw workspace`) drawn over both, projected the same way.
 pub fn save_workspace_figures(
     grid: &WorkspaceGrid,
     samples: impl IntoIterator<Item = WorkspaceSample>,
+    path: &[Vector3<f64>],
     dir: &Path,
     stem: &str,
 ) -> Result<Vec<PathBuf>> {
@@ -277,6 +280,15 @@ pub fn save_workspace_figures(
     };
     let (x, y, z) = (axis(0, ri.clone()), axis(1, rj), axis(2, rk));
     let caption = format!("{reachable} of {count} grid points reachable");
+    let projected = |a: usize, b: usize| -> Vec<(String, Vec<(f64, f64)>)> {
+        if path.is_empty() {
+            return Vec::new();
+        }
+        vec![(
+            "the paper's task path".to_string(),
+            path.iter().map(|p| (p[a] * 1e3, p[b] * 1e3)).collect(),
+        )]
+    };
     let figures = [
         (
             "top",
@@ -289,6 +301,7 @@ pub fn save_workspace_figures(
                 y,
                 values: top,
                 log_colour: true,
+                paths: projected(0, 1),
                 ..Default::default()
             },
         ),
@@ -303,6 +316,7 @@ pub fn save_workspace_figures(
                 y: z,
                 values: side,
                 log_colour: true,
+                paths: projected(0, 2),
                 ..Default::default()
             },
         ),

@@ -194,6 +194,7 @@ pub fn write_figures(
                             x_ticks: ox.iter().map(|&i| format!("{}", axes[0][i])).collect(),
                             y_ticks: oy.iter().map(|&j| format!("{}", axes[1][j])).collect(),
                             log_colour: true,
+                            paths: Vec::new(),
                         };
                         let stem = format!("heatmap_{}_{}", info.key, slug(&ctl.label));
                         let text = |axis: &[f64], idx: &[usize]| -> Vec<String> {

@@ -78,10 +78,12 @@ class Opened:
 def open_report(browser):
     contexts = []
 
-    def open_(path, ready="body[data-ready='1']"):
+    def open_(path, ready="body[data-ready='1']", init=None, fragment=""):
         ctx = browser.new_context(viewport={"width": 1400, "height": 1000})
         contexts.append(ctx)
         page = ctx.new_page()
+        if init:
+            page.add_init_script(init)
         errors, blocked = [], []
         url = path.resolve().as_uri()
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -96,7 +98,7 @@ def open_report(browser):
 
         page.route("**/*", route)
         start = time.perf_counter()
-        page.goto(url)
+        page.goto(url + fragment)
         page.wait_for_selector(ready, timeout=20_000)
         load_s = time.perf_counter() - start
         return Opened(page, errors, blocked, load_s)

@@ -5,6 +5,7 @@ platform position the page shows is forward kinematics of the logged joint
 angles (`spw fk`); legend clicks hide traces (the contract: docs/report.md)."""
 
 import csv
+from pathlib import Path
 import json
 
 import numpy as np
@@ -78,19 +79,75 @@ def test_sweep_has_paired_distributions_and_log_heat_maps(reports, open_report):
     assert_clean(o)
 
 
+# Runs before the page's scripts: records what the page holds at the moment
+# it marks itself interactive and ready (a MutationObserver's callback runs
+# right after the script that set the attribute, before any later task).
+SNAPSHOT = """
+window.__spw = {};
+new MutationObserver(() => {
+  const b = document.body;
+  for (const name of ["interactive", "ready"]) {
+    if (b && b.hasAttribute("data-" + name) && !window.__spw[name]) {
+      const state = document.querySelector("[data-run]");
+      window.__spw[name] = {
+        canvases: document.querySelectorAll("canvas").length,
+        view3d: document.querySelectorAll("#view3d canvas").length,
+        surfaces: document.querySelectorAll("[id^=surface-] canvas").length,
+        plots: document.querySelectorAll("[id^=plot-].js-plotly-plot").length,
+        time: state && state.dataset.time,
+        position: state && state.dataset.platformPosition,
+        ruleTime: (document.querySelector("[data-rule-run]") || { dataset: {} }).dataset.time,
+      };
+    }
+  }
+}).observe(document, { attributes: true, subtree: true, attributeFilter: ["data-interactive", "data-ready"] });
+"""
+
+
 def test_page_becomes_interactive(reports, open_report):
-    """Time from navigation to a working 3D view and scrubber (body[data-ready]),
-    written to target/browser/interactive-seconds.txt. The target is 2 s on a
-    quiet machine; a timed assertion on a shared one would be flaky, so the
-    test bounds only a hang and the number is reported (docs/report.md)."""
-    o = open_report(reports["simulate"])
-    # The page's own clock (from navigation start to the moment it set
-    # data-ready) and the test's wall clock (later when the page's thread is
-    # busy drawing the 2D plots, which delays Playwright's polling).
-    page_s = int(o.page.evaluate("document.body.dataset.readyMs")) / 1000
-    (OUT / "interactive-seconds.txt").write_text(f"{page_s:.3f} page clock, {o.load_s:.3f} wall clock\n")
-    print(f"report.html of the paper's experiment interactive after {page_s:.3f} s ({o.load_s:.3f} s seen by the test)")
+    """The page is interactive (body[data-interactive]: the scrubber, the
+    state hooks and the Rule Viewer's hooks work) before any WebGL scene is
+    created; then the 3D view is drawn (body[data-ready]), and the scenes
+    off screen (the control surfaces) only after it. Both times, by the
+    page's own clock from navigation start, go to
+    target/browser/interactive-seconds.txt. The target is 2 s on a quiet
+    machine; a timed assertion on a shared one would be flaky, so the test
+    bounds only a hang and the numbers are reported (docs/report.md)."""
+    o = open_report(reports["simulate"], ready="body[data-interactive='1']", init=SNAPSHOT)
+    page = o.page
+    page.wait_for_selector("body[data-ready='1']", timeout=30_000)
+    snap = page.evaluate("window.__spw")
+    first, ready = snap["interactive"], snap["ready"]
+    # Interactive: no WebGL yet, but the hooks hold the first logged sample.
+    assert first["canvases"] == 0, first
+    rows = rows_by_time(OUT / "simulate")
+    t0 = next(iter(rows))
+    assert first["time"] == t0 and first["ruleTime"] == t0, first
+    assert [float(v) for v in first["position"].split()] == fk([rows[t0][f"q_{j}"] for j in (1, 2, 3)])
+    # Ready: the 3D view drawn first; the plots and control surfaces (off
+    # screen) not yet.
+    assert ready["view3d"] >= 1 and ready["surfaces"] == 0 and ready["plots"] == 0, ready
+    interactive_s = int(page.evaluate("document.body.dataset.interactiveMs")) / 1000
+    ready_s = int(page.evaluate("document.body.dataset.readyMs")) / 1000
+    assert interactive_s <= ready_s
+    # The scrubber works at once, whatever is still being drawn.
+    set_time(page, 1.0)
+    (_, t, _), = states(page)
+    assert abs(float(t) - 1.0) <= 0.0005
+    # Graphs on screen are drawn before those off screen: opened scrolled to
+    # the control surfaces (a link to #surface-0-1), the page draws them
+    # before the 3D view and the 2D plots.
+    scrolled = open_report(reports["simulate"], init=SNAPSHOT, fragment="#surface-0-1")
+    at_ready = scrolled.page.evaluate("window.__spw.ready")
+    assert scrolled.page.evaluate("window.scrollY") > 1000
+    assert at_ready["surfaces"] >= 1 and at_ready["plots"] == 0, at_ready
+    assert_clean(scrolled)
+    (OUT / "interactive-seconds.txt").write_text(
+        f"{interactive_s:.3f} interactive, {ready_s:.3f} 3D view drawn (page clock), {o.load_s:.3f} interactive as the test saw it (wall clock)\n"
+    )
+    print(f"report.html of the paper's experiment interactive after {interactive_s:.3f} s, 3D view after {ready_s:.3f} s")
     assert o.load_s <= 30.0, f"interactive after {o.load_s:.3f} s"
+    assert_clean(o)
 
 
 def test_scrubbing_moves_the_platform_and_the_plot_cursor(reports, open_report):
@@ -264,4 +321,58 @@ def test_compare_shows_the_rule_viewer_of_its_fuzzy_run(reports, open_report):
     assert [v[1] for v in viewers] == ["fuzzy_ct_pd"], viewers
     index = viewers[0][0].removeprefix("rules-")
     check_rule_viewer(page, "#" + viewers[0][0], OUT / "compare" / "fuzzy_ct_pd", [0.3, 2.0], index)
+    assert_clean(o)
+
+
+SUGENO_SCENARIO = """name = "sugeno"
+[controller]
+kind = "fuzzy_computed_torque"
+fis = "sugeno-tuning.fis"
+"""
+
+
+def test_rule_viewer_draws_a_sugeno_systems_rule_outputs(open_report, tmp_path):
+    """A Sugeno tuning system (constant consequents for dKp, linear ones for
+    dKd; tests/browser/sugeno-tuning.fis): each output's plot shows every
+    firing rule's output z as a spike as high as its firing strength, as
+    `spw fuzzy rules` computes them at the shown inputs, and the crisp value
+    is their weighted average."""
+    import shutil
+
+    shutil.copy(Path(__file__).parent / "sugeno-tuning.fis", tmp_path / "sugeno-tuning.fis")
+    (tmp_path / "scenario.toml").write_text(SUGENO_SCENARIO)
+    spw("simulate", tmp_path / "scenario.toml", "--out", tmp_path / "out")
+    o = open_report(tmp_path / "out" / "report.html")
+    page = o.page
+    page.wait_for_selector("body[data-fuzzy-ready='1']", timeout=60_000)
+    fis = str(tmp_path / "sugeno-tuning.fis")
+    checked = 0
+    for t in [0.0, 0.05, 0.3, 2.0]:
+        set_time(page, t)
+        _, t_text, inputs, firing, outputs = rule_state(page, "#rules-0")
+        inputs, firing, outputs = numbers(inputs), numbers(firing), numbers(outputs)
+        for j in range(3):
+            E, EC = inputs[j]
+            view = json.loads(spw("fuzzy", "rules", fis, "--json", "--", repr(E), repr(EC)))
+            assert view["kind"] == "sugeno"
+            assert firing[j] == [r["firing"] for r in view["rules"]], (t_text, j)
+            assert outputs[j] == [v["value"] for v in view["outputs"]], (t_text, j)
+            for o_ in range(2):
+                trace = page.evaluate(f"document.getElementById('rules-output-0-{o_}').data[{j}]")
+                xs, ys = trace["x"], trace["y"]
+                # Spikes: (z, 0), (z, w), gap; one per firing rule, in rule order.
+                fired = [(r["sugeno_output"][o_], r["firing"]) for r in view["rules"] if r["firing"] != 0]
+                assert len(xs) == len(ys) == 3 * len(fired), (t_text, j, o_, xs)
+                for k, (z, w) in enumerate(fired):
+                    assert xs[3 * k] == xs[3 * k + 1] == pytest.approx(z, rel=1e-6, abs=1e-7), (t_text, j, o_, k)
+                    assert ys[3 * k] == 0 and ys[3 * k + 1] == w and xs[3 * k + 2] is None
+                # wtaver: the crisp value is the firing-weighted mean of the spikes.
+                mean = sum(z * w for z, w in fired) / sum(w for _, w in fired)
+                assert outputs[j][o_] == pytest.approx(mean, rel=1e-6, abs=1e-6)
+                crisp = page.evaluate(f"document.getElementById('rules-output-0-{o_}').data[{3 + j}].x")
+                assert crisp == [outputs[j][o_]] * 2
+                checked += 1
+    assert checked == 24
+    title = page.evaluate("document.getElementById('rules-output-0-1').layout.title.text")
+    assert "each rule's output" in title and "wtaver" in title, title
     assert_clean(o)

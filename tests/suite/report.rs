@@ -377,7 +377,6 @@ fn distributions_write_box_plots() {
         "fuzzy CTC",
         "classic CTC",
         "PD",
-        "no runs (no data)",
         "constant",
     ] {
         assert!(
@@ -385,8 +384,15 @@ fn distributions_write_box_plots() {
             "SVG lacks text {text:?}"
         );
     }
+    // A group without values says so under its box.
+    let lines = &d.label_lines()[3];
+    assert_eq!(lines.join(" "), "no runs (no data)");
+    for l in lines {
+        assert!(svg.contains(&format!(">\n{l}\n<")), "SVG lacks {l:?}");
+    }
 
-    // Many groups: the image widens and long names are shortened to their slot.
+    // Many groups: they wrap into rows of at most 12 boxes, and each label
+    // wraps into lines under its box, nothing cut.
     let many = Distributions {
         title: "Settling time per payload case".into(),
         y_label: "settling time (s)".into(),
@@ -400,13 +406,91 @@ fn distributions_write_box_plots() {
             .collect(),
     };
     save_distributions(&many, &dir, "many").unwrap();
+    assert_eq!(many.rows(), (2, 7));
+    assert!(!many.log_scale(), "0.2-0.6 s spans less than two decades");
     let img = Image::read(&dir.join("many.png"));
-    assert_eq!((img.width, img.height), (160 + 14 * 90, 560));
-    let svg = read_svg(&dir, "many");
+    assert_eq!((img.width, img.height), many.size());
     assert!(
-        svg.contains('…') && svg.contains("13\n<"),
-        "names keep their distinct end"
+        img.height > 2 * 440 && img.width == 1000,
+        "{:?}",
+        many.size()
     );
+    let svg = read_svg(&dir, "many");
+    assert!(!svg.contains('…'), "a label was cut");
+    for (lines, (name, _)) in many.label_lines().iter().zip(&many.groups) {
+        assert!(lines.len() > 1, "{name:?} should wrap at 100 px");
+        assert_eq!(&lines.join(" "), name);
+        for l in lines {
+            assert!(svg.contains(&format!(">\n{l}\n<")), "SVG lacks line {l:?}");
+        }
+    }
+
+    // The study's widest case: 48 boxes with long labels, in 4 rows of 12,
+    // every label whole (up to 4 lines of 100 px).
+    let names = ["fuzzy PD, geometric rules", "adaptive CT, full regressor"];
+    let wide = Distributions {
+        title: "48 cases".into(),
+        y_label: "RMS error (mm)".into(),
+        groups: (0..48)
+            .map(|k| {
+                (
+                    format!("{}: {}, 0.0185937", names[k % 2], 250 * (k + 1)),
+                    sample(20, 0.1, 1.0),
+                )
+            })
+            .collect(),
+    };
+    save_distributions(&wide, &dir, "wide").unwrap();
+    assert_eq!(wide.rows(), (4, 12));
+    assert!(wide.size().0 <= 1500, "{:?}", wide.size());
+    let svg = read_svg(&dir, "wide");
+    assert!(!svg.contains('…'), "a label was cut");
+    for (lines, (name, _)) in wide.label_lines().iter().zip(&wide.groups) {
+        assert_eq!(&lines.join(" "), name);
+    }
+
+    // Values over more than two decades: a log axis, on which the small
+    // values' box has a height (on a linear 0-10 axis it would be a line).
+    let spread = Distributions {
+        title: "adaptive".into(),
+        y_label: "error (mm)".into(),
+        groups: vec![
+            (
+                "small".into(),
+                (0..40)
+                    .map(|k| 1e-3 * (1.0 + f64::from(k) / 40.0))
+                    .collect(),
+            ),
+            (
+                "large".into(),
+                (0..40).map(|k| 1.0 + 9.0 * f64::from(k) / 40.0).collect(),
+            ),
+        ],
+    };
+    assert!(spread.log_scale());
+    save_distributions(&spread, &dir, "spread").unwrap();
+    let svg = read_svg(&dir, "spread");
+    for t in ["0.001", "0.01", "0.1", "1", "10", "error (mm) (log scale)"] {
+        assert!(svg.contains(&format!(">\n{t}\n<")), "no tick {t}");
+    }
+    let img = Image::read(&dir.join("spread.png"));
+    // The first box's fill: the first palette colour at 30 % over white.
+    let fill = |p: [u8; 3]| {
+        let want = [179, 213, 232];
+        p.iter().zip(want).all(|(&a, b)| a.abs_diff(b) <= 3)
+    };
+    let box_px = img
+        .rgb
+        .chunks(3)
+        .filter(|p| fill([p[0], p[1], p[2]]))
+        .count();
+    // (About 15 px tall here; on a linear 0-10 axis under 1 px.)
+    assert!(box_px > 500, "the small values' box has {box_px} px");
+    let linear = Distributions {
+        groups: vec![spread.groups[0].clone(), ("mid".into(), vec![0.05, 0.08])],
+        ..spread.clone()
+    };
+    assert!(!linear.log_scale(), "0.001-0.08: under two decades");
 
     let err = format!(
         "{:#}",
@@ -661,6 +745,7 @@ fn heat_map_ticks_sit_on_the_cells_with_a_log_colour_scale() {
             .to_vec(),
         y_ticks: ["10", "40", "160", "400"].map(String::from).to_vec(),
         log_colour: true,
+        paths: Vec::new(),
     };
     save_heatmap(&h, &dir, "h").unwrap();
     let svg = read_svg(&dir, "h");
@@ -690,8 +775,68 @@ fn workspace_figures_colour_the_reachable_cells_and_check_the_grid() {
     let mech = Mechanism::default();
     let grid = WorkspaceGrid::enclosing(&mech, [12, 12, 12]);
     let dir = out_dir("workspace");
-    let files = save_workspace_figures(&grid, grid.samples(&mech), &dir, "ws").unwrap();
+    // The paper's path, as `spw workspace` draws it.
+    use spw::trajectory::{PaperTrajectory, TaskTrajectory as _};
+    let traj = PaperTrajectory::default();
+    let path: Vec<_> = (0..=200)
+        .map(|k| traj.task_point(traj.duration() * f64::from(k) / 200.0).p)
+        .collect();
+    let files = save_workspace_figures(&grid, grid.samples(&mech), &path, &dir, "ws").unwrap();
     assert_eq!(files.len(), 4);
+    let bare = out_dir("workspace-bare");
+    save_workspace_figures(&grid, grid.samples(&mech), &[], &bare, "ws").unwrap();
+    for (view, (a, b)) in [("top", (0, 1)), ("side", (0, 2))] {
+        // The path's line, in its colour, where the map without it has none;
+        // and its legend entry.
+        let with = Image::read(&dir.join(format!("ws_{view}.png")));
+        let without = Image::read(&bare.join(format!("ws_{view}.png")));
+        let path_colour = [213, 94, 0];
+        let drawn = with.count_colour(path_colour);
+        assert!(drawn > 300, "{view}: {drawn} pixels of the path's colour");
+        assert_eq!(without.count_colour(path_colour), 0, "{view}");
+        let svg = fs::read_to_string(dir.join(format!("ws_{view}.svg"))).unwrap();
+        assert!(
+            svg.contains("the paper&apos;s task path"),
+            "{view}: no legend entry"
+        );
+        // The drawn path follows the projection: its SVG path's extent in
+        // pixels matches the path's extent in mm, scaled as the axes are.
+        let d = svg
+            .split("<path d=\"")
+            .skip(1)
+            .map(|p| p.split('"').next().unwrap())
+            .find(|_| true)
+            .expect("the path is an SVG path");
+        let pts: Vec<(f64, f64)> = d
+            .split(['M', 'L'])
+            .filter(|t| !t.trim().is_empty())
+            .map(|t| {
+                let mut n = t.split_whitespace().map(|v| v.parse::<f64>().unwrap());
+                (n.next().unwrap(), n.next().unwrap())
+            })
+            .collect();
+        assert!(pts.len() > 50, "{view}: {} points", pts.len());
+        let span = |v: &mut dyn Iterator<Item = f64>| {
+            let v: Vec<f64> = v.collect();
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        let (sx, sy) = (
+            span(&mut pts.iter().map(|p| p.0)),
+            span(&mut pts.iter().map(|p| p.1)),
+        );
+        let (mx, my) = (
+            span(&mut path.iter().map(|p| p[a])),
+            span(&mut path.iter().map(|p| p[b])),
+        );
+        assert!(mx > 0.0 && sx > 10.0, "{view}: the path spans {sx} px in x");
+        if my > 1e-9 {
+            // Pixels per metre along x and along the other axis agree within
+            // what the cell sizes of the two axes allow (same mm per cell on
+            // this cubic grid, but unequal plot sides): ratio within 3x.
+            let r = (sx / mx) / (sy / my);
+            assert!((0.2..5.0).contains(&r), "{view}: scale ratio {r}");
+        }
+    }
     for view in ["top", "side"] {
         let img = Image::read(&dir.join(format!("ws_{view}.png")));
         let grey = img.count_colour([190, 190, 190]);
@@ -710,7 +855,7 @@ fn workspace_figures_colour_the_reachable_cells_and_check_the_grid() {
         assert!(svg.contains("x [mm]") && svg.contains("cond J"), "{view}");
     }
     let short = grid.samples(&mech).take(100);
-    let e = save_workspace_figures(&grid, short, &dir, "bad").unwrap_err();
+    let e = save_workspace_figures(&grid, short, &path, &dir, "bad").unwrap_err();
     assert!(
         e.to_string()
             .contains("100 samples for a grid of 12 x 12 x 12"),
