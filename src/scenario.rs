@@ -21,11 +21,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
 use crate::control::Controller;
-use crate::control::config::ControllerConfig;
+use crate::control::config::{BuildContext, ControllerConfig};
 use crate::dynamics::{Dynamics, FullModel, LumpedModel, LumpedVariant, ModelKind};
 use crate::error::{Error, Result};
 use crate::mechanism::{Mechanism, MechanismConfig};
@@ -583,7 +584,17 @@ impl Scenario {
                 "[trajectory]: the reference fails its pre-run check {e}"
             ))
         })?;
-        let controller = self.controller.build(estimate.clone(), &self.base_dir)?;
+        // The controller knows its loop: the actuators' limit (the integral
+        // action's anti-windup), the period and the reference (the
+        // adaptation's stability bound).
+        let context = BuildContext {
+            torque_limit: Some(Vector3::from(self.sim.torque_limit)),
+            control_period: Some(1.0 / self.sim.control_rate),
+            reference: Some(trajectory.as_ref()),
+        };
+        let controller = self
+            .controller
+            .build_in(estimate.clone(), &self.base_dir, &context)?;
         Ok(Setup {
             plant,
             estimate,

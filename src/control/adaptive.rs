@@ -11,7 +11,11 @@
 //!   `K_s = K^(1/2) M_0(q) K^(1/2)` (`M_0` the nominal lumped mass matrix);
 //! - adaptation `d theta^/dt = Gamma Y^T s`, projected onto the box
 //!   `[theta_min, theta_max]`, with an optional dead zone on `|s|` and
-//!   sigma-modification (leakage to the nominal) against noise.
+//!   sigma-modification (leakage to the nominal) against noise; by default
+//!   the update sees `Y` and `s` through a 10 ms low-pass
+//!   ([`AdaptiveGains::filter`]) against the bias of differenced rates;
+//! - a check of the gains against the sampled update's stability bound
+//!   ([`AdaptiveComputedTorque::check_adaptation_bound`]).
 //!
 //! With the true `theta`, `M ds/dt + C s + K_s s = Y theta~`, and
 //! `V = s^T M s / 2 + theta~^T Gamma^-1 theta~ / 2` has
@@ -27,13 +31,13 @@
 //! `Lambda = K = 20`, and any gain in accuracy over the PD is the
 //! adaptation's, not a higher gain's.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::{ControlInput, ControlOutput, Controller, check_per_joint, check_step, fmt_vec3};
 use crate::dynamics::regressor::{
-    LumpedParameters, N_PARAMETERS, PARAMETER_NAMES, ParameterVector, mass_regressor,
-    slotine_li_regressor,
+    LumpedParameters, N_PARAMETERS, PARAMETER_NAMES, ParameterVector, Regressor,
+    inverse_dynamics_regressor, mass_times, slotine_li_regressor,
 };
 use crate::error::{Error, Result};
 use crate::kinematics::KinematicsData;
@@ -81,6 +85,16 @@ pub struct AdaptiveGains {
     pub dead_zone: f64,
     /// Where the regressor is evaluated. Default [`RegressorState::Measured`].
     pub regressor: RegressorState,
+    /// Time constant of the first-order low-pass through which the update
+    /// sees `Y` and `s`, s: `d theta^/dt = Gamma Y_f^T s_f` (the torque never
+    /// sees it). Default [`AdaptiveGains::DEFAULT_FILTER`]; 0 is Slotine and
+    /// Li's law exactly. Differenced rates put the same noise `n` in `s`
+    /// and (through `qr_dd = qdd_d + Lambda de`) in `Y`, and `Y^T s` then
+    /// integrates the bias `Lambda E[n n]`; filtered, the noise of a
+    /// differenced rate keeps a fraction of order `(dt / tau)^2` of its
+    /// power, while the mean of `Y^T s` over the adaptation's time scale
+    /// (seconds) is the same up to a lag `tau` (docs/control.md, 3b).
+    pub filter: f64,
 }
 
 impl AdaptiveGains {
@@ -121,8 +135,12 @@ impl AdaptiveGains {
             sigma: 0.0,
             dead_zone: 0.0,
             regressor: RegressorState::Measured,
+            filter: Self::DEFAULT_FILTER,
         }
     }
+
+    /// The default time constant of the adaptation's filter, s.
+    pub const DEFAULT_FILTER: f64 = FILTER_DEFAULT;
 
     /// `Lambda` and `K` from `K_P`, `K_D` (the real roots of
     /// `x^2 - K_D x + K_P`, `Lambda` the smaller), or an error naming the
@@ -180,7 +198,11 @@ impl AdaptiveGains {
                 ));
             }
         }
-        for (key, v) in [("sigma", self.sigma), ("dead_zone", self.dead_zone)] {
+        for (key, v) in [
+            ("sigma", self.sigma),
+            ("dead_zone", self.dead_zone),
+            ("filter", self.filter),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid(key, v, "must be finite and at least 0"));
             }
@@ -194,11 +216,38 @@ impl AdaptiveGains {
 pub struct AdaptiveLaw {
     /// The commanded torque, N m.
     pub tau: Vector3<f64>,
-    /// `d theta^/dt` before projection (dead zone and leakage included).
+    /// `d theta^/dt` of the continuous law without its filter (dead zone and
+    /// leakage included, before projection).
     pub theta_rate: ParameterVector,
     /// The sliding variable `s = de + Lambda e`, rad/s.
     pub s: Vector3<f64>,
+    /// The regressor the update uses (`Y`, or `Y_d` with
+    /// [`RegressorState::Desired`]).
+    pub update_regressor: Regressor,
 }
+
+/// The fastest mode of the adaptation on a reference and the bound that the
+/// sampled update needs (see [`AdaptiveComputedTorque::adaptation_bound`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptationBound {
+    /// The largest `omega^2 = lambda_max(M_0^-1 Y Gamma Y^T)` met, 1/s^2.
+    pub omega2: f64,
+    /// Where: the reference's time, s.
+    pub at: f64,
+    /// Each parameter's part of `omega2` there, `gamma_j Y_j^T M_0^-1 Y_j`
+    /// (their sum bounds `omega2` from above).
+    pub parts: ParameterVector,
+    /// The largest `omega^2` for which the sampled loop is stable, 1/s^2.
+    pub limit: f64,
+}
+
+/// Default of [`AdaptiveGains::filter`], s.
+/// 10 ms: a cutoff of 100 rad/s, five times the loop's `K = 20` 1/s, keeps
+/// the default gains (fastest mode about 31 rad/s on the circle of
+/// scenarios/adaptive-payload.toml) at less than half of the sampled
+/// update's bound, and takes the bias of differenced rates below the
+/// ideal-sensor error (docs/control.md, 3b).
+const FILTER_DEFAULT: f64 = 0.01;
 
 /// Adaptive computed torque (Slotine-Li) on the lumped model of `mech`.
 #[derive(Clone, Debug)]
@@ -209,6 +258,11 @@ pub struct AdaptiveComputedTorque {
     k_sqrt: Vector3<f64>,
     nominal: ParameterVector,
     theta: ParameterVector,
+    /// The filtered regressor and sliding variable of the update, and
+    /// whether they hold a sample yet (the first step starts them there).
+    y_f: Regressor,
+    s_f: Vector3<f64>,
+    primed: bool,
 }
 
 impl AdaptiveComputedTorque {
@@ -229,6 +283,9 @@ impl AdaptiveComputedTorque {
             k_sqrt: k.map(f64::sqrt),
             nominal,
             theta: nominal,
+            y_f: Regressor::zeros(),
+            s_f: Vector3::zeros(),
+            primed: false,
         })
     }
 
@@ -261,8 +318,23 @@ impl AdaptiveComputedTorque {
     }
 
     /// The continuous-time law at the state of `k` (kinematics at the
-    /// measured `q`, `qd`) with the estimate `theta`.
+    /// measured `q`, `qd`) with the estimate `theta`, without the update's
+    /// filter.
     pub fn law(
+        &self,
+        k: &KinematicsData,
+        reference: &JointPoint,
+        theta: &ParameterVector,
+    ) -> Result<AdaptiveLaw> {
+        let mut law = self.torque_and_regressor(k, reference, theta)?;
+        law.theta_rate = self.rate(&law.update_regressor, &law.s, theta);
+        Ok(law)
+    }
+
+    /// [`Self::law`] without `theta_rate` (left 0): what a step with the
+    /// update's filter needs.
+    #[inline]
+    fn torque_and_regressor(
         &self,
         k: &KinematicsData,
         reference: &JointPoint,
@@ -274,29 +346,194 @@ impl AdaptiveComputedTorque {
         let qr_dd = reference.qdd + self.lambda.component_mul(&de);
         let s = qr_d - k.qd;
         let y = slotine_li_regressor(&self.mech, k, &qr_d, &qr_dd)?;
-        // K_s s = K^(1/2) M_0 K^(1/2) s, with M_0 a = Y_M(a) theta_0.
+        // K_s s = K^(1/2) M_0 K^(1/2) s.
         let a = self.k_sqrt.component_mul(&s);
-        let m0_a = mass_regressor(k, &a) * self.nominal;
+        let m0_a = mass_times(k, &self.nominal, &a);
         let tau = y * theta + self.k_sqrt.component_mul(&m0_a);
+        let update_regressor = match self.gains.regressor {
+            RegressorState::Measured => y,
+            // Y(q_d, qd_d, qd_d, qdd_d) = M qdd_d + C(qd_d) qd_d + g is the
+            // inverse dynamics at the reference (C(qd) qd = c(qd)).
+            RegressorState::Desired => {
+                let kd = KinematicsData::compute(&self.mech, &reference.q, &reference.qd)?;
+                inverse_dynamics_regressor(&kd, &reference.qdd, self.mech.params().gravity)
+            }
+        };
+        Ok(AdaptiveLaw {
+            tau,
+            theta_rate: ParameterVector::zeros(),
+            s,
+            update_regressor,
+        })
+    }
+
+    /// `Gamma Y^T s` outside the dead zone, less the leakage.
+    #[inline]
+    fn rate(&self, y: &Regressor, s: &Vector3<f64>, theta: &ParameterVector) -> ParameterVector {
         let mut theta_rate = ParameterVector::zeros();
         if s.norm() > self.gains.dead_zone {
-            let y_s = match self.gains.regressor {
-                RegressorState::Measured => y.transpose() * s,
-                RegressorState::Desired => {
-                    let kd = KinematicsData::compute(&self.mech, &reference.q, &reference.qd)?;
-                    slotine_li_regressor(&self.mech, &kd, &reference.qd, &reference.qdd)?
-                        .transpose()
-                        * s
-                }
-            };
-            theta_rate += self.gains.gamma.component_mul(&y_s);
+            theta_rate += self.gains.gamma.component_mul(&y.tr_mul(s));
         }
         if self.gains.sigma > 0.0 {
             theta_rate -=
                 self.gains.sigma * self.gains.gamma.component_mul(&(theta - self.nominal));
         }
-        Ok(AdaptiveLaw { tau, theta_rate, s })
+        theta_rate
     }
+
+    /// The nominal lumped mass matrix `M_0(q)` at the configuration of `k`.
+    fn nominal_mass(&self, k: &KinematicsData) -> Matrix3<f64> {
+        Matrix3::from_columns(&[
+            mass_times(k, &self.nominal, &Vector3::x()),
+            mass_times(k, &self.nominal, &Vector3::y()),
+            mass_times(k, &self.nominal, &Vector3::z()),
+        ])
+    }
+
+    /// How fast the adaptation is against what a period `dt` allows.
+    ///
+    /// Linearised about exact tracking with the nominal mass, the error
+    /// `theta~` and `s` obey `s' = -K s - M_0^-1 Y theta~`,
+    /// `theta~' = Gamma Y^T s_f`, `s_f` the filtered `s`: in the modes of
+    /// `M_0^-1 Y Gamma Y^T` (eigenvalues `omega^2`), a damped oscillator at
+    /// `omega` per mode. The controller samples it: explicit Euler over
+    /// `dt` for `s` (the held torque) and `theta` (the update), the filter's
+    /// `s_f += a (s - s_f)` with `a = dt / (tau + dt)`. Without a filter the
+    /// recursion `s+ = (1 - dt K) s - dt z`, `z+ = z + dt omega^2 s` has
+    /// `|lambda|^2 = det = 1 - dt K + dt^2 omega^2`: stable for
+    /// `omega^2 dt < K` (the gradient update's `Gamma |Y|^2 dt < 2` in the
+    /// plant's metric, with the loop's damping in place of the 2); with a
+    /// filter the bound is found on the three-state recursion
+    /// ([`sampled_limit`]), about `K / tau + K^2` for `tau >> dt`. `points` are reference
+    /// samples `(t, point)`, where `Y = Y(q_d, qd_d, qd_d, qdd_d)` (zero
+    /// error); `K` is the least of the joints'. An error where the
+    /// kinematics refuse a point.
+    pub fn adaptation_bound(
+        &self,
+        points: impl IntoIterator<Item = (f64, JointPoint)>,
+        dt: f64,
+    ) -> Result<AdaptationBound> {
+        let (_, k) = self.gains.factor()?;
+        let k_min = k.min();
+        let g = self.mech.params().gravity;
+        let mut out = AdaptationBound {
+            omega2: 0.0,
+            at: 0.0,
+            parts: ParameterVector::zeros(),
+            limit: sampled_limit(k_min, dt, self.filter_coefficient(dt)),
+        };
+        for (t, r) in points {
+            let kin = KinematicsData::compute(&self.mech, &r.q, &r.qd)?;
+            let y = inverse_dynamics_regressor(&kin, &r.qdd, g);
+            let Some(chol) = self.nominal_mass(&kin).cholesky() else {
+                continue;
+            };
+            // L^-1 Y Gamma^(1/2): its Gram matrix has the eigenvalues of
+            // M_0^-1 Y Gamma Y^T.
+            let mut b = y;
+            for j in 0..N_PARAMETERS {
+                let mut c = b.column_mut(j);
+                c *= self.gains.gamma[j].sqrt();
+            }
+            let lb = chol.l().solve_lower_triangular(&b).unwrap_or(b);
+            let gram = lb * lb.transpose();
+            let omega2 = gram.symmetric_eigenvalues().max();
+            if omega2 > out.omega2 {
+                out.omega2 = omega2;
+                out.at = t;
+                out.parts = ParameterVector::from_fn(|j, _| lb.column(j).norm_squared());
+            }
+        }
+        Ok(out)
+    }
+
+    /// `a` of the update's filter `s_f += a (s - s_f)` at the period `dt`
+    /// (backward Euler of `tau s_f' = s - s_f`, stable for every `dt`); 1
+    /// without a filter.
+    fn filter_coefficient(&self, dt: f64) -> f64 {
+        dt / (self.gains.filter + dt)
+    }
+
+    /// [`Self::adaptation_bound`] on `points`, refused when the fastest mode
+    /// is at or beyond the bound: the error names the adaptation gain with
+    /// the largest part, the mode, the bound and the scale the gains need.
+    pub fn check_adaptation_bound(
+        &self,
+        points: impl IntoIterator<Item = (f64, JointPoint)>,
+        dt: f64,
+    ) -> Result<AdaptationBound> {
+        let b = self.adaptation_bound(points, dt)?;
+        if b.omega2 < b.limit {
+            return Ok(b);
+        }
+        let j = b.parts.imax();
+        let name = PARAMETER_NAMES[j].0;
+        let scale = b.limit / b.omega2;
+        Err(Error::invalid(
+            format!("gamma.{name}"),
+            self.gains.gamma[j],
+            format!(
+                "the adaptation is too fast for the control period of {dt} s: its fastest mode, \
+                 omega^2 = lambda_max(M_0^-1 Y Gamma Y^T) = {:.4e} 1/s^2 at t = {:.3} s of the \
+                 reference ({:.0} % of it from gamma.{name}), is beyond the sampled update's \
+                 stability bound {:.4e} 1/s^2 (K = {} 1/s, filter {} s); the update would \
+                 diverge or chatter. Scale the adaptation gains by less than {:.3e} \
+                 (gamma.{name} < {:.3e} with the others as given)",
+                b.omega2,
+                b.at,
+                100.0 * b.parts[j] / b.parts.sum(),
+                b.limit,
+                self.gains.factor()?.1.min(),
+                self.gains.filter,
+                scale,
+                self.gains.gamma[j] * scale,
+            ),
+        ))
+    }
+}
+
+/// The largest `omega^2` for which the sampled adaptation of
+/// [`AdaptiveComputedTorque::adaptation_bound`] is stable with the loop rate
+/// `k`, the period `dt` and the filter coefficient `a`: the spectral radius
+/// of the recursion in `(s, s_f, z)` (`z = M_0^-1 Y theta~` in one mode),
+/// `s+ = (1 - dt k) s - dt z`, `s_f+ = (1 - a) s_f + a s`,
+/// `z+ = z + dt omega^2 s_f+`, stays below 1. Bisection on `omega^2` (the
+/// recursion is stable at small `omega^2` for `dt k < 2`).
+pub fn sampled_limit(k: f64, dt: f64, a: f64) -> f64 {
+    let radius = |w2: f64| {
+        let m = Matrix3::new(
+            1.0 - dt * k,
+            0.0,
+            -dt,
+            a,
+            1.0 - a,
+            0.0,
+            dt * w2 * a,
+            dt * w2 * (1.0 - a),
+            1.0,
+        );
+        m.complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max)
+    };
+    // The stable range starts above 0 (at 0 the integrator has radius 1):
+    // halve down from 1/dt^2 to a stable point, then bisect.
+    let mut hi = 4.0 / (dt * dt);
+    let mut lo = 1.0 / (dt * dt);
+    while radius(lo) >= 1.0 && lo > 1e-12 {
+        hi = lo;
+        lo *= 0.5;
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if radius(mid) < 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 impl Controller for AdaptiveComputedTorque {
@@ -304,19 +541,39 @@ impl Controller for AdaptiveComputedTorque {
         "adaptive CT"
     }
 
-    /// Back to the nominal estimate.
+    /// Back to the nominal estimate, the filter empty.
     fn reset(&mut self) {
         self.theta = self.nominal;
+        self.primed = false;
     }
 
     fn step(&mut self, input: &ControlInput, dt: f64) -> Result<ControlOutput> {
         check_step(input, dt)?;
         let k = KinematicsData::compute(&self.mech, &input.q, &input.qd)?;
         let used = self.theta;
-        let law = self.law(&k, &input.reference, &used)?;
+        let filtered = self.gains.filter > 0.0;
+        let law = if filtered {
+            self.torque_and_regressor(&k, &input.reference, &used)?
+        } else {
+            self.law(&k, &input.reference, &used)?
+        };
+        let rate = if filtered {
+            if self.primed {
+                let a = self.filter_coefficient(dt);
+                self.y_f += a * (law.update_regressor - self.y_f);
+                self.s_f += a * (law.s - self.s_f);
+            } else {
+                self.y_f = law.update_regressor;
+                self.s_f = law.s;
+                self.primed = true;
+            }
+            self.rate(&self.y_f, &self.s_f, &used)
+        } else {
+            law.theta_rate
+        };
         // Explicit Euler over the period, then the projection onto the box
         // (the Gamma-metric projection, since Gamma is diagonal).
-        let next = used + dt * law.theta_rate;
+        let next = used + dt * rate;
         self.set_theta(&next);
         // No PD gains: K_P, K_D only set Lambda and K. The estimate logged is
         // the one the torque was computed with.

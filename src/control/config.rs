@@ -32,6 +32,7 @@ use crate::dynamics::regressor::{LumpedParameters, N_PARAMETERS, ParameterVector
 use crate::error::{Error, Result};
 use crate::fuzzy::{CompiledSystem, MATLAB_SAMPLES, Resolution, default_self_tuning, load_fis};
 use crate::mechanism::Mechanism;
+use crate::trajectory::{JointPoint, JointTrajectory};
 
 /// A per-joint value that TOML and JSON may give as one number (all joints)
 /// or an array of three. It serialises as the array.
@@ -180,7 +181,10 @@ pub struct ComputedTorqueConfig {
     /// `K_I`, 1/s^3. Absent: no integral action (eq. 34 exactly).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ki: Option<JointValues>,
-    /// Conditional integration at this torque, N m. Absent: never frozen.
+    /// Conditional integration at this torque, N m. Absent: at the
+    /// actuators' limit where the controller is built for a loop
+    /// ([`BuildContext::torque_limit`], a scenario's `sim.torque_limit`),
+    /// else never frozen.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torque_limit: Option<JointValues>,
 }
@@ -196,12 +200,55 @@ impl Default for ComputedTorqueConfig {
     }
 }
 
-/// The integral action of the keys `ki`, `torque_limit`.
-fn integral_action(ki: &Option<JointValues>, limit: &Option<JointValues>) -> IntegralAction {
+/// The integral action of the keys `ki`, `torque_limit`; without a
+/// `torque_limit` key, the conditional integration acts at `actuator`, the
+/// limit of the actuators the controller drives (a scenario's
+/// `sim.torque_limit`, see [`BuildContext`]).
+fn integral_action(
+    ki: &Option<JointValues>,
+    limit: &Option<JointValues>,
+    actuator: Option<Vector3<f64>>,
+) -> IntegralAction {
     IntegralAction {
         ki: ki.map_or(Vector3::zeros(), JointValues::to_vector),
-        torque_limit: limit.map(JointValues::to_vector),
+        // An unlimited actuator (`sim.torque_limit = inf`) never saturates, so
+        // its joint never holds: f64::MAX says that within a finite limit.
+        torque_limit: limit
+            .map(JointValues::to_vector)
+            .or(actuator.map(|v| v.map(|x| if x.is_finite() { x } else { f64::MAX }))),
     }
+}
+
+/// What a controller may know of the loop it runs in, beyond its own table:
+/// a [`crate::scenario::Scenario`] hands its `sim` settings and reference to
+/// [`ControllerConfig::build_in`]. Every field is optional; the default
+/// knows nothing (what [`ControllerConfig::build`] uses).
+#[derive(Clone, Copy, Default)]
+pub struct BuildContext<'a> {
+    /// The actuators' torque limit, N m (`sim.torque_limit`): the
+    /// anti-windup limit of an integral term whose table gives none.
+    pub torque_limit: Option<Vector3<f64>>,
+    /// The control period, s (`1 / sim.control_rate`).
+    pub control_period: Option<f64>,
+    /// The reference the controller will follow: with the period, adaptive
+    /// computed torque checks its adaptation gains against the sampled
+    /// update's stability bound along it.
+    pub reference: Option<&'a dyn JointTrajectory>,
+}
+
+/// Reference samples for the adaptation bound: about 2,000 over the
+/// duration, no closer than one control period.
+fn reference_samples<'a>(
+    reference: &'a dyn JointTrajectory,
+    dt: f64,
+) -> impl Iterator<Item = (f64, JointPoint)> + 'a {
+    let duration = reference.duration();
+    let step = (duration / 2000.0).max(dt);
+    let n = (duration / step).floor() as usize;
+    (0..=n).filter_map(move |i| {
+        let t = (i as f64 * step).min(duration);
+        reference.joint_point(t).ok().map(|p| (t, p))
+    })
 }
 
 /// `kind = "fuzzy_computed_torque"`. Gains in 1/s^2 and 1/s, `k_e` in
@@ -230,7 +277,10 @@ pub struct FuzzyComputedTorqueConfig {
     /// `K_I`, 1/s^3. Absent: no integral action.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ki: Option<JointValues>,
-    /// Conditional integration at this torque, N m. Absent: never frozen.
+    /// Conditional integration at this torque, N m. Absent: at the
+    /// actuators' limit where the controller is built for a loop
+    /// ([`BuildContext::torque_limit`], a scenario's `sim.torque_limit`),
+    /// else never frozen.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torque_limit: Option<JointValues>,
 }
@@ -365,6 +415,9 @@ pub struct AdaptiveComputedTorqueConfig {
     pub sigma: f64,
     pub dead_zone: f64,
     pub regressor: RegressorState,
+    /// Time constant of the update's low-pass on `Y` and `s`, s (0: Slotine
+    /// and Li's law exactly).
+    pub filter: f64,
 }
 
 impl Default for AdaptiveComputedTorqueConfig {
@@ -378,6 +431,7 @@ impl Default for AdaptiveComputedTorqueConfig {
             sigma: 0.0,
             dead_zone: 0.0,
             regressor: RegressorState::Measured,
+            filter: AdaptiveGains::DEFAULT_FILTER,
         }
     }
 }
@@ -395,6 +449,7 @@ impl AdaptiveComputedTorqueConfig {
         g.sigma = self.sigma;
         g.dead_zone = self.dead_zone;
         g.regressor = self.regressor;
+        g.filter = self.filter;
         g
     }
 }
@@ -463,13 +518,15 @@ impl ControllerConfig {
             ControllerConfig::ComputedTorque(c) => {
                 let (kp, kd) = (c.kp.to_vector(), c.kd.to_vector());
                 ComputedTorque::check_gains(&kp, &kd)
-                    .and_then(|()| integral_action(&c.ki, &c.torque_limit).validate(&kp, &kd))
+                    .and_then(|()| integral_action(&c.ki, &c.torque_limit, None).validate(&kp, &kd))
             }
             ControllerConfig::FuzzyComputedTorque(c) => {
                 let g = c.gains();
                 g.validate()
                     .and_then(|()| Resolution::from_samples(c.samples).map(|_| ()))
-                    .and_then(|()| integral_action(&c.ki, &c.torque_limit).validate(&g.kp0, &g.kd0))
+                    .and_then(|()| {
+                        integral_action(&c.ki, &c.torque_limit, None).validate(&g.kp0, &g.kd0)
+                    })
             }
             ControllerConfig::AdaptiveComputedTorque(c) => {
                 // The box is checked against the nominal when the estimate is known.
@@ -477,7 +534,11 @@ impl ControllerConfig {
                     .factor()
                     .map(|_| ())
                     .and_then(|()| {
-                        for (key, v) in [("sigma", c.sigma), ("dead_zone", c.dead_zone)] {
+                        for (key, v) in [
+                            ("sigma", c.sigma),
+                            ("dead_zone", c.dead_zone),
+                            ("filter", c.filter),
+                        ] {
                             if !(v.is_finite() && v >= 0.0) {
                                 return Err(Error::invalid(
                                     key,
@@ -495,14 +556,30 @@ impl ControllerConfig {
 
     /// The controller, its model-based parts on `estimate` (the hats of
     /// eq. 34: the lumped model for the paper's controllers, the full model
-    /// for the ideal case of eq. 26), its files relative to `base_dir`.
+    /// for the ideal case of eq. 26), its files relative to `base_dir`,
+    /// knowing nothing of the loop it will run in
+    /// ([`Self::build_in`] with the default [`BuildContext`]).
     pub fn build(
         &self,
         estimate: Arc<dyn Dynamics>,
         base_dir: &Path,
     ) -> Result<Box<dyn Controller>> {
-        let _ = base_dir;
+        self.build_in(estimate, base_dir, &BuildContext::default())
+    }
+
+    /// [`Self::build`] for the loop of `context`: an integral term without
+    /// its own `torque_limit` stops integrating at the actuators' limit, and
+    /// adaptive computed torque refuses adaptation gains beyond the sampled
+    /// update's stability bound along the reference
+    /// ([`AdaptiveComputedTorque::check_adaptation_bound`]), naming the key.
+    pub fn build_in(
+        &self,
+        estimate: Arc<dyn Dynamics>,
+        base_dir: &Path,
+        context: &BuildContext,
+    ) -> Result<Box<dyn Controller>> {
         self.validate()?;
+        let actuator = context.torque_limit;
         Ok(match self {
             ControllerConfig::Pid(c) => {
                 let pid = Pid::new(c.gains()).map_err(in_table)?;
@@ -514,21 +591,30 @@ impl ControllerConfig {
             }
             ControllerConfig::ComputedTorque(c) => Box::new(
                 ComputedTorque::new(estimate, c.kp.to_vector(), c.kd.to_vector())
-                    .and_then(|ct| ct.with_integral(integral_action(&c.ki, &c.torque_limit)))
+                    .and_then(|ct| {
+                        ct.with_integral(integral_action(&c.ki, &c.torque_limit, actuator))
+                    })
                     .map_err(in_table)?,
             ),
             ControllerConfig::FuzzyComputedTorque(c) => {
                 let system = Arc::new(c.compile_system(base_dir)?);
                 Box::new(
                     FuzzyComputedTorque::new(estimate, system, c.gains())
-                        .and_then(|f| f.with_integral(integral_action(&c.ki, &c.torque_limit)))
+                        .and_then(|f| {
+                            f.with_integral(integral_action(&c.ki, &c.torque_limit, actuator))
+                        })
                         .map_err(in_table)?,
                 )
             }
             ControllerConfig::AdaptiveComputedTorque(c) => {
                 let mech = estimate.mechanism().clone();
                 let gains = c.gains(&mech);
-                Box::new(AdaptiveComputedTorque::new(mech, gains).map_err(in_table)?)
+                let law = AdaptiveComputedTorque::new(mech, gains).map_err(in_table)?;
+                if let (Some(reference), Some(dt)) = (context.reference, context.control_period) {
+                    law.check_adaptation_bound(reference_samples(reference, dt), dt)
+                        .map_err(in_table)?;
+                }
+                Box::new(law)
             }
         })
     }

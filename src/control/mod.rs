@@ -15,9 +15,12 @@ mod fuzzy_ct;
 mod integral;
 mod pid;
 
-pub use adaptive::{AdaptiveComputedTorque, AdaptiveGains, AdaptiveLaw, RegressorState};
+pub use adaptive::{
+    AdaptationBound, AdaptiveComputedTorque, AdaptiveGains, AdaptiveLaw, RegressorState,
+    sampled_limit,
+};
 pub use computed_torque::ComputedTorque;
-pub use config::ControllerConfig;
+pub use config::{BuildContext, ControllerConfig};
 pub use fuzzy_ct::{FuzzyComputedTorque, FuzzyGains};
 pub use integral::IntegralAction;
 pub use pid::{Pid, PidGains};

@@ -162,6 +162,9 @@ fn under_a_persistently_exciting_circle_the_error_vanishes_and_the_payload_mass_
     let mut gains = AdaptiveGains::defaults_for(&LumpedParameters::of_mechanism(&estimate));
     // The legs are as nominal here; the platform body's parameters adapt.
     gains.gamma *= 10.0;
+    // Slotine and Li's law exactly (no filter in the update): its bound at
+    // 1 ms is omega^2 < K / dt = 2e4 1/s^2, these gains reach about 1e4.
+    gains.filter = 0.0;
     gains.gamma[0] = 0.0;
     gains.gamma[1] = 0.0;
     let mut adaptive = AdaptiveComputedTorque::new(estimate.clone(), gains).unwrap();
@@ -362,23 +365,31 @@ fn with_quantized_noisy_angles_and_differenced_rates_theta_stays_bounded_and_nea
 }
 
 #[test]
-fn with_differenced_rates_slotine_li_adaptation_is_biased_and_the_desired_regressor_is_not() {
+fn with_differenced_rates_unfiltered_slotine_li_is_biased_and_the_filtered_update_and_desired_regressor_are_not()
+ {
     // Slotine-Li's Y(q, qd, qr_d, qr_dd)^T s multiplies the rate noise in
     // qr_dd = qdd_d + Lambda de by the same noise in s: a bias that drives
-    // the mass estimate away. The desired regressor carries no noise.
-    let mass_error = |regressor: &str| {
-        let scenario = payload_scenario(10.0, REAL_SENSORS, regressor);
+    // the mass estimate away. The default update sees Y and s through a
+    // 10 ms low-pass, which leaves a differenced rate's noise a fraction
+    // (dt / tau)^2 ~ 1 % of its power; the desired regressor carries none.
+    let mass_error = |regressor: &str, filter: Option<f64>| {
+        let mut scenario = payload_scenario(10.0, REAL_SENSORS, regressor);
+        if let (spw::control::ControllerConfig::AdaptiveComputedTorque(c), Some(f)) =
+            (&mut scenario.controller, filter)
+        {
+            c.filter = f;
+        }
         let truth = spw::report::run::plant_parameters(&scenario).unwrap();
         let out = scenario.run(&mut |_| {}).unwrap();
         let last = out.result.rows.last().unwrap().estimate.unwrap();
         (last[2] - truth[2]).abs() / truth[2]
     };
-    let (measured, desired) = (mass_error("measured"), mass_error("desired"));
-    assert!(desired < 0.01, "desired regressor: mass off by {desired}");
-    assert!(
-        measured > 10.0 * desired,
-        "measured {measured} vs desired {desired}"
-    );
+    let unfiltered = mass_error("measured", Some(0.0));
+    let filtered = mass_error("measured", None);
+    let desired = mass_error("desired", Some(0.0));
+    let msg = format!("unfiltered {unfiltered}, filtered {filtered}, desired {desired}");
+    assert!(filtered < 0.005 && desired < 0.01, "{msg}");
+    assert!(unfiltered > 10.0 * filtered, "{msg}");
 }
 
 #[test]
@@ -485,6 +496,112 @@ fn the_regressor_key_takes_measured_or_desired() {
         .unwrap_err();
     assert!(
         e.contains("actual") && e.contains("measured") && e.contains("desired"),
+        "{e}"
+    );
+}
+
+/// The estimate's mechanism and the adaptation gains of `scenario`'s
+/// `[controller]` table.
+fn gains_of(scenario: &spw::scenario::Scenario) -> (spw::mechanism::Mechanism, AdaptiveGains) {
+    let mech = scenario.estimate_mechanism().unwrap();
+    match &scenario.controller {
+        spw::control::ControllerConfig::AdaptiveComputedTorque(c) => {
+            let g = c.gains(&mech);
+            (mech, g)
+        }
+        _ => unreachable!(),
+    }
+}
+
+/// The reference of `setup` every 10 ms.
+fn samples(setup: &spw::scenario::Setup) -> Vec<(f64, spw::trajectory::JointPoint)> {
+    let n = (setup.trajectory.duration() / 0.01) as usize;
+    (0..=n)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            (t, setup.trajectory.joint_point(t).unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn the_sampled_update_bound_is_real_below_it_the_payload_is_learnt_above_it_the_estimate_chatters()
+{
+    // On the payload circle with ideal sensors, the default gains' fastest
+    // mode is omega^2 ~ 1e3 1/s^2; with the 10 ms filter the bound at 1 ms
+    // is ~2.2e3. Scale the gains to 0.8 and 1.25 times the bound.
+    let scenario = payload_scenario(12.0, "", "measured");
+    let truth = spw::report::run::plant_parameters(&scenario).unwrap();
+    let setup = scenario.setup().unwrap();
+    let (mech, gains) = gains_of(&scenario);
+    let pts = samples(&setup);
+    let law = AdaptiveComputedTorque::new(mech.clone(), gains).unwrap();
+    let b = law.adaptation_bound(pts.iter().copied(), 1e-3).unwrap();
+    assert!(
+        b.omega2 > 500.0 && b.omega2 < 0.5 * b.limit,
+        "default gains: omega^2 {} vs bound {}",
+        b.omega2,
+        b.limit
+    );
+    // The filter's bound: K / tau + K^2 = 2000 + 400 for tau >> dt; the
+    // sampled one is a little lower.
+    assert!(b.limit > 1800.0 && b.limit < 2400.0, "bound {}", b.limit);
+    let run = |factor: f64| {
+        let mut g = gains;
+        g.gamma *= factor * b.limit / b.omega2;
+        let mut c = AdaptiveComputedTorque::new(mech.clone(), g).unwrap();
+        let check = c.check_adaptation_bound(pts.iter().copied(), 1e-3);
+        assert_eq!(check.is_ok(), factor < 1.0, "factor {factor}: {check:?}");
+        let result = simulate(
+            &setup.plant,
+            &mut c,
+            setup.trajectory.as_ref(),
+            &setup.settings,
+            &mut |_| {},
+        )
+        .unwrap();
+        let late: Vec<_> = result.rows.iter().filter(|r| r.t > 8.0).collect();
+        let worst = late.iter().map(|r| r.task_error).fold(0.0, f64::max);
+        let mass: Vec<f64> = late.iter().map(|r| r.estimate.unwrap()[2]).collect();
+        let swing = mass.iter().cloned().fold(f64::MIN, f64::max)
+            - mass.iter().cloned().fold(f64::MAX, f64::min);
+        println!(
+            "factor {factor}: outcome {:?}, worst late task error {worst:e} m, mass swing {swing:e} kg (truth {})",
+            result.outcome, truth[2]
+        );
+        (result.outcome, worst, swing)
+    };
+    let (o_lo, worst_lo, swing_lo) = run(0.8);
+    let (o_hi, worst_hi, swing_hi) = run(2.0);
+    // Below the bound the payload's mass is learnt and held (to 0.2 % from
+    // 8 s on) and the circle tracked to 60 um; at twice it the estimate
+    // swings by more than the whole true mass (the box stops it from
+    // diverging) and the error is a hundred times larger. The bound comes
+    // from the worst sample of the reference (omega^2 is lower elsewhere),
+    // so the real edge lies above it: between 1.25 and 2 times here.
+    assert_eq!(o_lo, spw::sim::Outcome::Completed);
+    assert!(
+        worst_lo < 6e-5 && swing_lo < 2e-3 * truth[2],
+        "{worst_lo:e} m, {swing_lo:e} kg"
+    );
+    assert!(
+        o_hi != spw::sim::Outcome::Completed
+            || (swing_hi > truth[2] && worst_hi > 100.0 * worst_lo),
+        "above the bound: {o_hi:?}, {worst_hi:e} m, {swing_hi:e} kg"
+    );
+
+    // A scenario refuses such gains before the run, naming the key.
+    let mut big = payload_scenario(12.0, "", "measured");
+    if let spw::control::ControllerConfig::AdaptiveComputedTorque(c) = &mut big.controller {
+        c.gamma.platform_mass = Some(5.0);
+    }
+    let e = big
+        .setup()
+        .err()
+        .expect("gains beyond the bound are refused")
+        .to_string();
+    assert!(
+        e.contains("controller.gamma.platform_mass") && e.contains("stability bound"),
         "{e}"
     );
 }

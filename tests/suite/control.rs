@@ -1325,3 +1325,61 @@ fn the_symmetric_rule_table_gives_the_same_gains_for_mirrored_errors_and_keeps_t
     c.build(lumped_arc(), Path::new(env!("CARGO_MANIFEST_DIR")))
         .unwrap();
 }
+
+#[test]
+fn without_its_own_torque_limit_the_integral_stops_at_the_scenarios_actuator_limit() {
+    // The paper's run from a large initial joint offset against actuators
+    // limited to 0.07 N m (the run from rest needs up to about 0.08 N m): the command
+    // saturates for a while. An integral term without a `torque_limit` key
+    // holds its integral at sim.torque_limit, exactly as with the key set to
+    // it; with a limit far above the actuators' it winds up and overshoots.
+    let run = |limit_key: &str| {
+        let text = format!(
+            "[controller]\nkind = \"computed_torque\"\nki = 4000\n{limit_key}\n\
+             [sim]\ntorque_limit = [0.07, 0.07, 0.07]\ninitial_offset = [0.15, -0.15, 0.15]\nduration = 3.0\n"
+        );
+        let scenario = spw::scenario::Scenario::from_toml_str(&text, Path::new(".")).unwrap();
+        scenario.run(&mut |_| {}).unwrap().result
+    };
+    let followed = run("");
+    let explicit = run("torque_limit = 0.07");
+    let free = run("torque_limit = 1e6");
+    assert_eq!(followed.outcome, spw::sim::Outcome::Completed);
+    assert!(
+        followed.saturated_steps > 500,
+        "{}",
+        followed.saturated_steps
+    );
+    assert_eq!(followed.rows.len(), explicit.rows.len());
+    for (a, b) in followed.rows.iter().zip(&explicit.rows) {
+        assert_eq!((a.tau, a.q), (b.tau, b.q), "t = {}", a.t);
+    }
+    // How far each joint goes past its reference against the sign of its
+    // initial error, the worst joint.
+    let overshoot = |r: &spw::sim::SimResult| {
+        let e0 = r.rows[0].q_ref - r.rows[0].q;
+        (0..3)
+            .map(|i| {
+                r.rows
+                    .iter()
+                    .map(|row| (-(row.q_ref[i] - row.q[i]) * e0[i].signum()).max(0.0))
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (held, wound) = (overshoot(&followed), overshoot(&free));
+    let (last_held, last_free) = (
+        followed.rows.last().unwrap().task_error,
+        free.rows.last().unwrap().task_error,
+    );
+    // Held: out of saturation after about 1.2 s, settled to 8 um at 3 s;
+    // wound up: 0.09 m off at 3 s, still swinging (run at sim level
+    // 0.07 N m: 1,222 and 1,559 saturated steps).
+    assert!(last_held < 2e-5, "held: {last_held:e} m at 3 s");
+    assert!(
+        free.outcome != spw::sim::Outcome::Completed
+            || (last_free > 1e3 * last_held && wound > held),
+        "wound up: {:?}, {last_free:e} m at 3 s, overshoot {wound} rad vs {held} rad held",
+        free.outcome
+    );
+}

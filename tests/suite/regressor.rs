@@ -8,7 +8,7 @@
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use spw::dynamics::regressor::{
-    LumpedParameters, inverse_dynamics_regressor, mass_regressor, slotine_li_regressor,
+    LumpedParameters, inverse_dynamics_regressor, mass_regressor, mass_times, slotine_li_regressor,
 };
 use spw::dynamics::{Dynamics, FullModel, LumpedModel, LumpedVariant};
 use spw::kinematics::{KNEE_OUT, KinematicsData, inverse_kinematics, singularity_measures};
@@ -118,6 +118,11 @@ proptest! {
         let got = inverse_dynamics_regressor(&k, &qdd, mech.params().gravity) * theta;
         let want = FullModel::new(mech.clone()).inverse_dynamics(&q, &qd, &qdd).unwrap();
         prop_assert!(close(&got, &want, 1e-3, 1e-12), "{got} vs {want}");
+        // M(q) a without the regressor (what the controller's K_s s uses),
+        // with a first moment and products of inertia in theta.
+        let direct = mass_times(&k, &theta, &qdd);
+        let via_y = mass_regressor(&k, &qdd) * theta;
+        prop_assert!(close(&direct, &via_y, 1e-3, 1e-12), "{direct} vs {via_y}");
     }
 }
 
