@@ -307,9 +307,11 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     continue; // wholly below or wholly clipped
                 }
                 match &t.poly {
-                    Some(p) => s
-                        .cuts
-                        .extend_from_slice(p.roots_of_level(t.level, u, v).as_slice()),
+                    Some(p) => {
+                        for &x in p.roots_of_level(t.level, u, v).as_slice() {
+                            s.cuts.push(settle_on_level(p, t.level, x, u, v));
+                        }
+                    }
                     None => {
                         let slot = &out.slots[t.slot as usize];
                         if let Some(x) = level_crossing(slot, t.level, u, v) {
@@ -657,7 +659,35 @@ fn top_at(polys: &[Poly], m: f64) -> &Poly {
     best
 }
 
-/// Where a smooth (monotone) membership crosses `level` inside `(u, v)`, by bisection.
+/// The cut where the polynomial `p` crosses `level`, moved by a few units
+/// in the last place if need be so that `p` is at most `level` there.
+/// The nearest double to the root can lie on the wrong side of it: on a
+/// steep side of a term cut at a tiny level (a firing strength of 1e-11),
+/// `p` at the computed root exceeded the level by 3e-5 of it, so that the
+/// unclipped stretch next to the plateau rose above the plateau's level,
+/// took the height, and mom, som and lom reported that point instead of
+/// the plateau (issue 14). Under min implication a rule output never
+/// exceeds its level; at the cut it now does not either.
+fn settle_on_level(p: &Poly, level: f64, x: f64, u: f64, v: f64) -> f64 {
+    // The side where p < level (unclipped) is below x if p rises there.
+    let rising = p.c1 + 2.0 * p.c2 * (x - p.x0) > 0.0;
+    let mut c = x;
+    for _ in 0..16 {
+        if p.eval(c) <= level {
+            return c;
+        }
+        let next = if rising { c.next_down() } else { c.next_up() };
+        if next <= u || next >= v {
+            break;
+        }
+        c = next;
+    }
+    x
+}
+
+/// Where a smooth (monotone) membership crosses `level` inside `(u, v)`, by
+/// bisection: the end of the last bracket where the membership is at most
+/// `level` (as [`settle_on_level`], so that the unclipped side stays below it).
 fn level_crossing(slot: &SlotShape, level: f64, u: f64, v: f64) -> Option<f64> {
     let g = |x: f64| slot.membership(x) - level;
     let (gu, gv) = (g(u), g(v));
@@ -676,7 +706,8 @@ fn level_crossing(slot: &SlotShape, level: f64, u: f64, v: f64) -> Option<f64> {
             b = m;
         }
     }
-    Some(0.5 * (a + b))
+    // g(a) has the sign of g(u); g(b) the other one (or is 0).
+    Some(if gu < 0.0 { a } else { b })
 }
 
 #[derive(Default)]
@@ -910,10 +941,15 @@ impl Visitor for MaxSet {
     }
     fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
         let (y, at) = quadrature::maximise(f, u, v);
-        let mut xs = [(f(u), u), (y, at), (f(v), v)];
-        xs.sort_unstable_by(|a, b| a.1.total_cmp(&b.1));
-        for (y, x) in xs {
-            if self.reaches(y) {
+        let (fu, fv) = (f(u), f(v));
+        // A maximum at an end of the stretch (a peak of one term, a cell
+        // bound) is found by the search a hair inside it: the same point,
+        // not a second one (it moved som, lom and mom by 1e-9 of the range,
+        // issue 14).
+        let near = 1e-6 * (v - u);
+        let at_end = (at - u <= near && self.reaches(fu)) || (v - at <= near && self.reaches(fv));
+        for (y, x, keep) in [(fu, u, true), (y, at, !at_end), (fv, v, true)] {
+            if keep && self.reaches(y) {
                 self.point(x);
             }
         }

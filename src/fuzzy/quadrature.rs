@@ -144,10 +144,13 @@ pub(crate) fn maximise(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     }
     // Comparing values places a smooth maximum only to about sqrt(eps) of
     // the scale; the sign of a central difference places it to about eps / h.
+    // The bracket is cut to the stretch: a maximum near one of its ends (a
+    // falling quadratic starting flat beside a rising curve, issue 14) was
+    // left at the golden-section estimate, 1e-8 of the scale off.
     let h = 1e-6 * (1.0 + best.1.abs());
     let slope = |x: f64| f(x + h) - f(x - h);
-    let (mut l, mut r) = (best.1 - 1e3 * h, best.1 + 1e3 * h);
-    if l > a && r < b && slope(l) > 0.0 && slope(r) < 0.0 {
+    let (mut l, mut r) = ((best.1 - 1e3 * h).max(a + h), (best.1 + 1e3 * h).min(b - h));
+    if l < r && slope(l) > 0.0 && slope(r) < 0.0 {
         for _ in 0..100 {
             let m = 0.5 * (l + r);
             if m == l || m == r {

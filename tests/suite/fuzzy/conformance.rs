@@ -11,7 +11,7 @@ use spw::fuzzy::{
     ImpMethod, MembershipFunction, OrMethod, Resolution, Rule, Term, Variable,
 };
 
-use super::support;
+use super::{continuous, support};
 
 fn mf(kind: &str, p: &[f64]) -> MembershipFunction {
     MembershipFunction::from_matlab(kind, p).unwrap()
@@ -137,8 +137,12 @@ fn holds(sys: &FuzzySystem, exact: bool) {
             "{} sampled at {x:?}: {y} vs {r}",
             sys.name
         );
-        // Exact mode is held here for the area methods; for mom, som and lom
-        // the reference places maxima only to about 1e-8 (see property.rs).
+        // Exact mode is held here for the area methods, against the
+        // independent continuous reference (continuous.rs). Not for mom, som
+        // and lom: these hand-made terms have sides of equal slope whose sum
+        // is a plateau by formula, which the reference (a stretch is flat
+        // when every rule output on it is) does not see; the random systems
+        // of property.rs hold those methods.
         if exact
             && matches!(
                 sys.defuzz_method,
@@ -146,18 +150,9 @@ fn holds(sys: &FuzzySystem, exact: bool) {
             )
         {
             let y = exact_c.eval(&x).unwrap()[0];
-            let r = support::exact_evalfis(sys, &x)[0];
-            // Product implication with max aggregation of smooth sets still
-            // integrates the pointwise maximum without locating its kinks
-            // (as before issue 14): held to 1e-7 of the range (seen: 3e-9).
-            let smooth_prod_max = sys.imp_method == ImpMethod::Prod
-                && sys.agg_method == AggMethod::Max
-                && !["trimf", "trapmf", "zmf", "smf", "pimf"]
-                    .iter()
-                    .any(|k| sys.name.starts_with(k));
-            let tol = if smooth_prod_max { 1e-7 } else { 1e-9 };
+            let r = continuous::exact(sys, &x);
             assert!(
-                (y - r).abs() <= tol * 10.0,
+                (y - r).abs() <= 1e-9 * 10.0,
                 "{} exact at {x:?}: {y} vs {r}",
                 sys.name
             );

@@ -198,6 +198,8 @@ pub struct Aggregate {
     agg: &'static str,
     pub lo: f64,
     pub hi: f64,
+    /// [`Aggregate::height`], once.
+    scale: f64,
 }
 
 impl Aggregate {
@@ -220,13 +222,16 @@ impl Aggregate {
             })
             .collect();
         let [lo, hi] = sys.outputs[o].range;
-        Aggregate {
+        let mut agg = Aggregate {
             rules,
             min_imp: sys.imp_method.matlab_name() == "min",
             agg: sys.agg_method.matlab_name(),
             lo,
             hi,
-        }
+            scale: 0.0,
+        };
+        agg.scale = agg.height();
+        agg
     }
 
     fn rule_value(&self, r: &RuleOut, y: f64) -> f64 {
@@ -265,6 +270,24 @@ impl Aggregate {
         (0..=N)
             .map(|i| self.at(self.lo + (self.hi - self.lo) * i as f64 / N as f64))
             .fold(0.0, f64::max)
+    }
+
+    /// The quadrature tolerance on a stretch of length `len`: `rel` per unit
+    /// length and unit height, but not below the rounding of the formulas.
+    /// A dsigmf is the difference of two sigmoids near 1 and a NOT term is
+    /// `1 - mu`: their rounding is `eps` absolute, not relative to the
+    /// (possibly tiny) result, and a tolerance below it is never met (the
+    /// adaptive rule then halved every stretch 40 times: a dsigmf min/sum
+    /// system of issue 14 ran for minutes).
+    fn tol(&self, len: f64, rel: f64) -> f64 {
+        let h = self.scale.max(f64::MIN_POSITIVE);
+        let absolute: f64 = self
+            .rules
+            .iter()
+            .filter(|r| r.negated || r.name == "dsigmf")
+            .map(|r| if self.min_imp { r.w.min(1.0) } else { r.w })
+            .sum();
+        len * (rel * h).max(4.0 * f64::EPSILON * absolute)
     }
 
     pub fn cuts(&self) -> Vec<f64> {
@@ -392,11 +415,10 @@ pub fn pieces(agg: &Aggregate) -> Vec<(f64, f64, f64, f64)> {
     let cuts = agg.cuts();
     let f = |y: f64| agg.at(y);
     // 1e-15 per unit length and height: far below the tolerances checked.
-    let h = agg.height().max(f64::MIN_POSITIVE);
     cuts.windows(2)
         .filter(|c| c[1] > c[0])
         .map(|c| {
-            let tol = 1e-15 * (c[1] - c[0]) * h;
+            let tol = agg.tol(c[1] - c[0], 1e-15);
             let (a0, a1) = simpson(&f, c[0], c[1], tol);
             (c[0], c[1], a0, a1)
         })
@@ -421,7 +443,6 @@ pub fn moments(agg: &Aggregate) -> Option<Moments> {
     }
     let half = area / 2.0;
     let f = |y: f64| agg.at(y);
-    let h = agg.height().max(f64::MIN_POSITIVE);
     let mut cum = 0.0;
     let mut bisector = agg.hi;
     for &(a, b, ia, _) in &p {
@@ -436,7 +457,7 @@ pub fn moments(agg: &Aggregate) -> Option<Moments> {
                 if m <= l || m >= r {
                     break;
                 }
-                if simpson(&f, a, m, 1e-16 * (m - a) * h).0 >= need {
+                if simpson(&f, a, m, agg.tol(m - a, 1e-16)).0 >= need {
                     r = m;
                 } else {
                     l = m;
@@ -457,16 +478,453 @@ pub fn moments(agg: &Aggregate) -> Option<Moments> {
 /// `integral of the aggregate over [lo, x]`.
 pub fn area_to(agg: &Aggregate, x: f64) -> f64 {
     let f = |y: f64| agg.at(y);
-    let h = agg.height().max(f64::MIN_POSITIVE);
     let mut s = 0.0;
     for c in agg.cuts().windows(2) {
         let (a, b) = (c[0], c[1].min(x));
         if b > a {
-            s += simpson(&f, a, b, 1e-16 * (b - a) * h).0;
+            s += simpson(&f, a, b, agg.tol(b - a, 1e-16)).0;
         }
         if c[1] >= x {
             break;
         }
     }
     s
+}
+
+// ---------------------------------------------------------------------------
+// The set where the aggregate reaches its height, located from the terms'
+// parameters (mom, som, lom). A value-based search cannot tell a curve that
+// is flat to rounding (a gbellmf with b = 4 reads exactly 1.0 over 0.02 a
+// around its centre) from a plateau; here a stretch is a plateau only when
+// every rule output on it is constant by its formula: a flat part of a term
+// (0 or 1 of trimf, trapmf, gauss2mf, zmf, smf, pimf) or a term cut at its
+// level by min implication.
+
+/// Roots of `d` on `[lo, hi]` by a scan over `n` equal steps refined by
+/// bisection (sign changes only).
+fn scan_roots(d: &dyn Fn(f64) -> f64, lo: f64, hi: f64, n: usize, out: &mut Vec<f64>) {
+    let mut x0 = lo;
+    let mut d0 = d(lo);
+    for i in 1..=n {
+        let x1 = lo + (hi - lo) * i as f64 / n as f64;
+        let d1 = d(x1);
+        if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) {
+            out.push(bisect_sign(d, x0, x1, d0 < 0.0));
+        } else if d1 == 0.0 && d0 != 0.0 {
+            out.push(x1); // a zero met exactly (not a flat stretch of zeros)
+        }
+        x0 = x1;
+        d0 = d1;
+    }
+}
+
+/// The sign change of `d` in `[a, b]` (`neg_at_a`: `d(a) < 0`), to rounding.
+fn bisect_sign(d: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, neg_at_a: bool) -> f64 {
+    loop {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            return m;
+        }
+        let dm = d(m);
+        if dm == 0.0 {
+            return m;
+        }
+        if (dm < 0.0) == neg_at_a {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+}
+
+/// The slope of `smf [a b]` (`a < b`), from its formula.
+fn smf_slope(a: f64, b: f64, x: f64) -> f64 {
+    let m = (a + b) / 2.0;
+    let k = 4.0 / ((b - a) * (b - a));
+    if x <= a || x >= b {
+        0.0
+    } else if x <= m {
+        k * (x - a)
+    } else {
+        k * (b - x)
+    }
+}
+
+/// Where term `name` (parameters `p`) may change direction or formula
+/// inside `(lo, hi)`: between two consecutive points it is monotone. The
+/// kinks above, the analytic peaks (gaussmf, gbellmf, gauss2mf with
+/// `c1 > c2`), and the zeros of the derivative, from its formula, where
+/// they have no closed form (dsigmf, psigmf, pimf with overlapping
+/// shoulders), by a 20,000-step scan of the range.
+fn turning(name: &str, p: &[f64], lo: f64, hi: f64) -> Vec<f64> {
+    let mut v = kinks(name, p);
+    let scan = 20_000;
+    match name {
+        "gaussmf" => v.push(p[1]),
+        "gbellmf" => v.push(p[2]),
+        "gauss2mf" if p[1] > p[3] => {
+            // d/dx log of the two flanks: -(x - c1)/s1^2 - (x - c2)/s2^2 = 0.
+            let (s1, s2) = (p[0] * p[0], p[2] * p[2]);
+            v.push((p[1] / s1 + p[3] / s2) / (1.0 / s1 + 1.0 / s2));
+        }
+        "dsigmf" => {
+            // The slope of s1 - s2: a1 s1 (1 - s1) - a2 s2 (1 - s2).
+            let d = |x: f64| {
+                let (s1, s2) = (sig(p[0], p[1], x), sig(p[2], p[3], x));
+                p[0] * s1 * (1.0 - s1) - p[2] * s2 * (1.0 - s2)
+            };
+            scan_roots(&d, lo, hi, scan, &mut v);
+        }
+        "psigmf" => {
+            // The slope of log(s1 s2): a1 (1 - s1) + a2 (1 - s2).
+            let d = |x: f64| p[0] * (1.0 - sig(p[0], p[1], x)) + p[2] * (1.0 - sig(p[2], p[3], x));
+            scan_roots(&d, lo, hi, scan, &mut v);
+        }
+        "pimf" if p[0] < p[1] && p[2] < p[3] => {
+            let d = |x: f64| {
+                smf(p[0], p[1], x) * -smf_slope(p[2], p[3], x)
+                    + smf_slope(p[0], p[1], x) * zmf(p[2], p[3], x)
+            };
+            scan_roots(&d, lo, hi, scan, &mut v);
+        }
+        _ => {}
+    }
+    v.retain(|x| *x > lo && *x < hi);
+    v
+}
+
+/// The value of term `name` on `[u, v]` where its formula makes it
+/// constant there (`None`: it varies). `[u, v]` holds no point of [`turning`].
+fn flat_on(name: &str, p: &[f64], u: f64, v: f64) -> Option<f64> {
+    let z = |a: f64, b: f64| {
+        let m = (a + b) / 2.0;
+        if a < b {
+            if v <= a {
+                Some(1.0)
+            } else if u >= b {
+                Some(0.0)
+            } else {
+                None
+            }
+        } else if v <= m {
+            Some(1.0)
+        } else if u >= m {
+            Some(0.0)
+        } else {
+            None
+        }
+    };
+    let s = |a: f64, b: f64| z(a, b).map(|y| 1.0 - y);
+    match name {
+        "trimf" if v <= p[0] || u >= p[2] => Some(0.0),
+        "trapmf" if v <= p[0] || u >= p[3] => Some(0.0),
+        "trapmf" if p[1] < p[2] && u >= p[1] && v <= p[2] => Some(1.0),
+        "gauss2mf" if p[1] < p[3] && u >= p[1] && v <= p[3] => Some(1.0),
+        "gbellmf" if p[1] == 0.0 => Some(0.5),
+        "sigmf" if p[0] == 0.0 => Some(0.5),
+        "zmf" => z(p[0], p[1]),
+        "smf" => s(p[0], p[1]),
+        "pimf" => match (s(p[0], p[1]), z(p[2], p[3])) {
+            (Some(0.0), _) | (_, Some(0.0)) => Some(0.0),
+            (Some(a), Some(b)) => Some(a * b),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// One rule output on one stretch: constant, or varying (monotone there).
+#[derive(Clone, Copy, Debug)]
+enum Part {
+    Const(f64),
+    Varying,
+}
+
+/// The set where the aggregate reaches its height `H` (within `TIE H`, as
+/// docs/fuzzy.md defines it): its plateaus (stretches of positive length on
+/// which the aggregate is constant by its formula) and its isolated points.
+#[derive(Debug, Default)]
+pub struct MaxSet {
+    pub height: f64,
+    pub plateaus: Vec<(f64, f64)>,
+    pub points: Vec<f64>,
+    /// A stretch on which the aggregate varies by its formula reaches the
+    /// height at both ends: it is flat to within `TIE H` there (a NOT
+    /// gaussmf or a probor saturating towards 1), so which of its points
+    /// reach is decided by rounding and by where the stretches end.
+    pub flat_to_rounding: bool,
+    /// The set has no plateau and some point of it is a maximum located
+    /// numerically (inside a smooth sum or probor), to about 1e-9 of the range.
+    pub numeric: bool,
+}
+
+/// The tie tolerance of the height (docs/fuzzy.md, "Exact").
+pub const TIE: f64 = 1e-13;
+
+impl Aggregate {
+    fn part(&self, r: &RuleOut, u: f64, v: f64) -> Part {
+        let m = 0.5 * (u + v);
+        if r.w == 0.0 {
+            return Part::Const(0.0); // a rule that does not fire
+        }
+        if let Some(y) = flat_on(r.name, &r.params, u, v) {
+            let y = if r.negated { 1.0 - y } else { y };
+            return Part::Const(if self.min_imp { r.w.min(y) } else { r.w * y });
+        }
+        // Min implication cuts the term at its level: the stretch ends at
+        // every crossing, so one test inside tells the side.
+        if self.min_imp && r.membership(m) >= r.w {
+            return Part::Const(r.w);
+        }
+        Part::Varying
+    }
+
+    /// The stretch ends: the range ends, every rule term's turning points
+    /// and, for min implication, where each crosses its level (bisection on
+    /// each monotone piece).
+    fn stretches(&self) -> Vec<f64> {
+        let (lo, hi) = (self.lo, self.hi);
+        let mut xs = vec![lo, hi];
+        for r in &self.rules {
+            let mut t = turning(r.name, &r.params, lo, hi);
+            t.extend([lo, hi]);
+            t.sort_by(f64::total_cmp);
+            t.dedup();
+            if self.min_imp {
+                for w in t.windows(2) {
+                    let d = |x: f64| r.membership(x) - r.w;
+                    let (du, dv) = (d(w[0]), d(w[1]));
+                    if du != 0.0 && dv != 0.0 && (du < 0.0) != (dv < 0.0) {
+                        xs.push(bisect_sign(&d, w[0], w[1], du < 0.0));
+                    }
+                }
+            }
+            xs.extend(t);
+        }
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        xs
+    }
+
+    /// The interior maxima of the aggregate on `(u, v)` where it is smooth
+    /// (sum or probor of varying outputs): a 64-step scan, each local
+    /// maximum refined by bisection on the sign of a central difference.
+    fn interior_maxima(&self, u: f64, v: f64, out: &mut Vec<f64>) {
+        const N: usize = 64;
+        let x = |i: usize| u + (v - u) * i as f64 / N as f64;
+        let y: Vec<f64> = (0..=N).map(|i| self.at(x(i))).collect();
+        // The ends take part: a maximum between an end and the next sample
+        // (a falling quadratic starts flat beside a rising curve) has its
+        // best sample at the end.
+        // A maximum inside counts only if it rises above both ends: a curve
+        // flat to rounding at an end (a gbellmf's top) otherwise yields a
+        // spurious second point there.
+        let ends = y[0].max(y[N]);
+        let mut found = Vec::new();
+        for i in 0..=N {
+            let left = if i == 0 { f64::NEG_INFINITY } else { y[i - 1] };
+            let right = if i == N { f64::NEG_INFINITY } else { y[i + 1] };
+            if y[i] >= left && y[i] >= right {
+                // The sign of a five-point slope (error of order h^4, so h
+                // can be large enough that rounding does not blur it), then
+                // of a central difference where the maximum is too near a
+                // stretch end for the wider stencil; both stay inside the
+                // stretch, where the aggregate is smooth.
+                let f = |t: f64| self.at(t);
+                let h5 = 1e-4 * (v - u);
+                let slope5 =
+                    |t: f64| 8.0 * (f(t + h5) - f(t - h5)) - (f(t + 2.0 * h5) - f(t - 2.0 * h5));
+                let h3 = 1e-6 * (v - u);
+                let slope3 = |t: f64| f(t + h3) - f(t - h3);
+                let (l, r) = (x(i.saturating_sub(1)), x((i + 1).min(N)));
+                let (a5, b5) = (l + 2.0 * h5, r - 2.0 * h5);
+                let (a3, b3) = (l + h3, r - h3);
+                if a5 < b5 && slope5(a5) > 0.0 && slope5(b5) < 0.0 {
+                    found.push(bisect_sign(&|t| -slope5(t), a5, b5, true));
+                } else if a3 < b3 && slope3(a3) > 0.0 && slope3(b3) < 0.0 {
+                    found.push(bisect_sign(&|t| -slope3(t), a3, b3, true));
+                } else {
+                    found.push(x(i));
+                }
+            }
+        }
+        out.extend(found.into_iter().filter(|&t| self.at(t) > ends));
+    }
+
+    /// The maximum set of the aggregate, from the stretches on which every
+    /// rule output is constant or monotone.
+    pub fn max_set(&self) -> MaxSet {
+        let xs = self.stretches();
+        // (u, v, value) of the constant stretches, and candidate points.
+        let mut flats: Vec<(f64, f64, f64)> = Vec::new();
+        let mut varying: Vec<(f64, f64)> = Vec::new();
+        let mut numeric: Vec<f64> = Vec::new();
+        let mut cands: Vec<f64> = xs.clone();
+        for w in xs.windows(2) {
+            let (u, v) = (w[0], w[1]);
+            if v <= u {
+                continue;
+            }
+            let parts: Vec<Part> = self.rules.iter().map(|r| self.part(r, u, v)).collect();
+            if self.agg == "max" {
+                let c = parts
+                    .iter()
+                    .filter_map(|p| match p {
+                        Part::Const(c) => Some(*c),
+                        Part::Varying => None,
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if c == f64::NEG_INFINITY {
+                    varying.push((u, v));
+                    continue; // all vary: the maxima are at the stretch ends
+                }
+                // Where a varying (monotone) output rises above the constant,
+                // it is on top: the plateau is what is left.
+                let (mut a, mut b) = (u, v);
+                for (r, p) in self.rules.iter().zip(&parts) {
+                    if let Part::Varying = p {
+                        let d = |x: f64| self.rule_value(r, x) - c;
+                        let (da, db) = (d(a), d(b));
+                        if da > 0.0 && db > 0.0 {
+                            a = b; // above it throughout
+                        } else if da > 0.0 {
+                            a = bisect_sign(&d, a, b, false);
+                        } else if db > 0.0 {
+                            b = bisect_sign(&d, a, b, true);
+                        }
+                    }
+                    if b <= a {
+                        break;
+                    }
+                }
+                if b > a {
+                    flats.push((a, b, c));
+                }
+                if (a, b) != (u, v) {
+                    varying.push((u, v));
+                }
+            } else if parts.iter().all(|p| matches!(p, Part::Const(_))) {
+                let mut acc = 0.0;
+                for p in &parts {
+                    if let Part::Const(y) = p {
+                        acc = if self.agg == "sum" {
+                            acc + y
+                        } else {
+                            acc + y - acc * y
+                        };
+                    }
+                }
+                flats.push((u, v, acc));
+            } else {
+                varying.push((u, v));
+                self.interior_maxima(u, v, &mut numeric);
+            }
+        }
+        let first_numeric = cands.len();
+        cands.extend(&numeric);
+        let vals: Vec<f64> = cands.iter().map(|&x| self.at(x)).collect();
+        let height = flats
+            .iter()
+            .map(|f| f.2)
+            .chain(vals.iter().copied())
+            .fold(0.0, f64::max);
+        let reach = height - TIE * height;
+        let mut set = MaxSet {
+            height,
+            ..Default::default()
+        };
+        for (a, b, c) in flats {
+            if c >= reach {
+                set.plateaus.push((a, b));
+            }
+        }
+        // A located (numerical) maximum so flat that the aggregate 1e-6 of
+        // the range away still reaches the height is placed by rounding
+        // too (two sigmoids summed at levels 1e-9 apart, issue 14).
+        let step = 1e-6 * (self.hi - self.lo);
+        set.flat_to_rounding = varying
+            .iter()
+            .any(|&(u, v)| self.at(u) >= reach && self.at(v) >= reach)
+            || cands[first_numeric..].iter().any(|&x| {
+                self.at(x) >= reach && (self.at(x - step) >= reach || self.at(x + step) >= reach)
+            });
+        for (k, (x, y)) in cands.into_iter().zip(vals).enumerate() {
+            if y >= reach {
+                set.points.push(x);
+                set.numeric |= k >= first_numeric;
+            }
+        }
+        set.numeric &= set.plateaus.is_empty();
+        set.points.sort_by(f64::total_cmp);
+        // A maximum at a stretch end is also found by the search inside the
+        // stretch, a hair away: one point.
+        let near = 1e-7 * (self.hi - self.lo);
+        set.points.dedup_by(|b, a| *b - *a <= near);
+        set
+    }
+}
+
+/// mom, som or lom of the maximum set (docs/fuzzy.md): where it holds
+/// plateaus, their measure-weighted mean and the point of their closure of
+/// smallest / largest magnitude, isolated points ignored; otherwise the
+/// mean of the points and the one of smallest / largest magnitude; the
+/// smaller `x` on a tie in magnitude.
+pub fn of_max_set(set: &MaxSet, method: &str) -> Option<f64> {
+    let mut cands: Vec<f64> = Vec::new();
+    let mean = if !set.plateaus.is_empty() {
+        let len: f64 = set.plateaus.iter().map(|(a, b)| b - a).sum();
+        for &(a, b) in &set.plateaus {
+            cands.extend([a, b]);
+            if a < 0.0 && b > 0.0 {
+                cands.push(0.0);
+            }
+        }
+        set.plateaus
+            .iter()
+            .map(|(a, b)| 0.5 * (a + b) * (b - a))
+            .sum::<f64>()
+            / len
+    } else if !set.points.is_empty() {
+        cands.extend(&set.points);
+        set.points.iter().sum::<f64>() / set.points.len() as f64
+    } else {
+        return None;
+    };
+    let better_small = |x: f64, y: f64| x.abs() < y.abs() || (x.abs() == y.abs() && x < y);
+    let better_large = |x: f64, y: f64| x.abs() > y.abs() || (x.abs() == y.abs() && x < y);
+    let pick = |better: &dyn Fn(f64, f64) -> bool| {
+        cands
+            .iter()
+            .copied()
+            .fold(None, |best: Option<f64>, x| match best {
+                Some(b) if !better(x, b) => Some(b),
+                _ => Some(x),
+            })
+    };
+    match method {
+        "mom" => Some(mean),
+        "som" => pick(&better_small),
+        "lom" => pick(&better_large),
+        _ => panic!("not a maximum method: {method}"),
+    }
+}
+
+/// Exact mode's value for output 0 of `sys` at `x`, by this reference: the
+/// middle of the range when no rule fires or the set has zero area.
+pub fn exact(sys: &FuzzySystem, x: &[f64]) -> f64 {
+    let w = firing(sys, x);
+    let [lo, hi] = sys.outputs[0].range;
+    let mid = (lo + hi) / 2.0;
+    if w.iter().sum::<f64>() == 0.0 {
+        return mid;
+    }
+    let agg = Aggregate::new(sys, 0, &w);
+    let Some(m) = moments(&agg) else {
+        return mid;
+    };
+    match sys.defuzz_method.matlab_name() {
+        "centroid" => m.centroid,
+        "bisector" => m.bisector,
+        method => of_max_set(&agg.max_set(), method).unwrap_or(mid),
+    }
 }

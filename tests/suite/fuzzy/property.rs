@@ -4,21 +4,20 @@
 //! (two rules firing at levels 1e-12 to 1e-3 apart), plateaus (trapmf,
 //! gauss2mf, zmf, smf, pimf, clipped tops) and touching supports.
 //!
-//! Centroid and bisector are held against `continuous`, a reference that
-//! shares no code with the engine (MATLAB's formulas written again, the
-//! aggregate folded pointwise, its non-smooth points found by a sign scan,
-//! adaptive Simpson): the centroid within 1e-10 of the range; the bisector
-//! within 1e-10 of the range, or, where the aggregate is nearly zero at it
-//! (the point is then fixed only through its area), with the area to its
-//! left equal to half the total to 1e-12 of it. 300 systems each by
-//! default (a few seconds); `SPW_FUZZY_COUNT=2500` runs more (2,500 took
-//! about 5 minutes for the bisector on the shared machine, and every one
-//! passed). `SPW_FUZZY_DUMP=DIR` writes each failing system as a .fis file.
-//!
-//! mom, som and lom (ignored, open): the reference for them is still the
-//! older `support::exact_defuzz`, whose split of the maximum set into
-//! plateaus and peaks does not follow the definition of docs/fuzzy.md
-//! (plateaus first, ties within 1e-13 of the height).
+//! Every method is held against `continuous`, a reference that shares no
+//! code with the engine (MATLAB's formulas written again, the aggregate
+//! folded pointwise, its non-smooth points found from the term parameters
+//! and by a sign scan, adaptive Simpson): the centroid within 1e-10 of the
+//! range; the bisector within 1e-10 of the range, or, where the aggregate
+//! is nearly zero at it (the point is then fixed only through its area),
+//! with the area to its left equal to half the total to 1e-12 of it; mom,
+//! som and lom within 1e-10 of the range of the maximum set located from
+//! the terms' parameters (plateaus where every rule output is constant by
+//! its formula, analytic and located peaks; docs/fuzzy.md, "Exact").
+//! 300 systems each by default; `SPW_FUZZY_COUNT=10000` runs more, and
+//! `SPW_FUZZY_DUMP=DIR` writes each failing system as a .fis file. The
+//! summary line of each test gives the largest error and the mean and
+//! slowest exact evaluation (exact mode must have bounded work).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,7 +26,7 @@ use spw::fuzzy::{
     ImpMethod, MembershipFunction, OrMethod, Resolution, Rule, Term, Variable, write_fis,
 };
 
-use super::{continuous, support};
+use super::continuous;
 
 fn shape(rng: &mut ChaCha8Rng, lo: f64, hi: f64, neighbour: Option<f64>) -> MembershipFunction {
     let w = hi - lo;
@@ -268,7 +267,21 @@ fn reference(sys: &FuzzySystem, x: &[f64], y: f64) -> (f64, f64) {
                 (m.bisector, BISECTOR_TOL)
             }
         }
-        _ => (support::exact_evalfis(sys, x)[0], 1e-9),
+        method => {
+            let set = agg.max_set();
+            if set.flat_to_rounding {
+                return (f64::NAN, f64::INFINITY);
+            }
+            let r = continuous::of_max_set(&set, method.matlab_name()).unwrap_or((lo + hi) / 2.0);
+            (
+                r,
+                if set.numeric {
+                    NUMERIC_MAX_TOL
+                } else {
+                    MAX_TOL
+                },
+            )
+        }
     }
 }
 
@@ -276,6 +289,15 @@ fn reference(sys: &FuzzySystem, x: &[f64], y: f64) -> (f64, f64) {
 /// the independent reference (`continuous`).
 const CENTROID_TOL: f64 = 1e-10;
 const BISECTOR_TOL: f64 = 1e-10;
+/// mom, som and lom: the maximum set's ends are level crossings and
+/// crossings of two rule outputs, located by both to rounding.
+const MAX_TOL: f64 = 1e-10;
+/// mom, som and lom where the maximum is a smooth sum's or probor's, found
+/// numerically by both (33-point scan, golden section and a central
+/// difference in the engine; 64-point scan and five- and three-point
+/// slopes here): each places it to about 1e-9 of the range (largest
+/// difference seen 1.2e-9; mpmath sided with the engine where checked).
+const NUMERIC_MAX_TOL: f64 = 1e-8;
 
 /// `count` random systems from `seed`, cycling over `methods`.
 fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
@@ -286,12 +308,43 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut worst = (0.0, String::new());
     let mut failures = 0;
+    let mut flat = 0;
+    // Timing: exact mode must have bounded work, so the slowest evaluation
+    // is reported beside the mean (wall clock, on a shared machine).
+    let (mut engine_total, mut reference_total, mut slowest) = (0.0, 0.0, (0.0, 0));
+    // SPW_FUZZY_ONLY=N checks system N alone (and prints it and its maximum set).
+    let only: Option<usize> = std::env::var("SPW_FUZZY_ONLY")
+        .ok()
+        .and_then(|v| v.parse().ok());
     for n in 0..count {
         let (sys, x) = system(&mut rng, methods[n % methods.len()]);
+        if let Some(only) = only {
+            if only != n {
+                continue;
+            }
+            eprintln!("system {n} at {x:?}\n{}", write_fis(&sys));
+            let w = continuous::firing(&sys, &x);
+            let agg = continuous::Aggregate::new(&sys, 0, &w);
+            eprintln!("firing {w:?}\nreference {:?}", agg.max_set());
+        }
         let c = CompiledSystem::new(&sys, Resolution::Exact).unwrap();
+        let t0 = std::time::Instant::now();
         let y = c.eval(&x).unwrap()[0];
+        let te = t0.elapsed().as_secs_f64();
+        engine_total += te;
+        if te > slowest.0 {
+            slowest = (te, n);
+        }
+        let t1 = std::time::Instant::now();
         let (r, tol) = std::panic::catch_unwind(|| reference(&sys, &x, y))
             .unwrap_or_else(|_| panic!("system {n} at {x:?}:\n{}", write_fis(&sys)));
+        reference_total += t1.elapsed().as_secs_f64();
+        if tol == f64::INFINITY {
+            // The maximum set is fixed by rounding (continuous::MaxSet::flat_to_rounding):
+            // counted, not compared.
+            flat += 1;
+            continue;
+        }
         let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
         let err = (y - r).abs() / w;
         if err.is_nan() || err > tol {
@@ -319,8 +372,14 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
         }
     }
     eprintln!(
-        "seed {seed}: {failures} of {count} failed; largest error {:.3e}",
-        worst.0
+        "seed {seed}: {failures} of {count} failed ({flat} not compared: flat to rounding); \
+         largest error {:.3e}; exact evaluation {:.1} us mean, slowest {:.1} us (system {}); \
+         reference {:.1} ms mean",
+        worst.0,
+        1e6 * engine_total / count as f64,
+        1e6 * slowest.0,
+        slowest.1,
+        1e3 * reference_total / count as f64,
     );
     assert!(
         failures == 0,
@@ -341,13 +400,11 @@ fn exact_bisector_on_random_systems() {
 }
 
 #[test]
-#[ignore = "open: the mom/som/lom reference does not follow docs/fuzzy.md yet (issue 14; run with --ignored)"]
 fn exact_mom_on_random_systems() {
-    check(3, 2500, &[DefuzzMethod::Mom]);
+    check(3, 300, &[DefuzzMethod::Mom]);
 }
 
 #[test]
-#[ignore = "open: the mom/som/lom reference does not follow docs/fuzzy.md yet (issue 14; run with --ignored)"]
 fn exact_som_and_lom_on_random_systems() {
-    check(4, 2500, &[DefuzzMethod::Som, DefuzzMethod::Lom]);
+    check(4, 300, &[DefuzzMethod::Som, DefuzzMethod::Lom]);
 }
