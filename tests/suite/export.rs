@@ -85,3 +85,35 @@ fn the_mjcf_has_ten_bodies_three_connects_and_three_motors() {
     assert_eq!(m.xml.matches(r#"type="hinge""#).count(), 6);
     assert!(m.xml.contains(r#"<site name="platform_centre""#));
 }
+
+/// The controller FMU builds its law as `Scenario::setup` does: adaptation
+/// gains set as parameters beyond the sampled update's stability bound on
+/// the scenario's reference are refused when the FMU leaves initialization,
+/// naming the key (`spw export` already refuses them in the scenario).
+#[test]
+fn a_controller_fmu_refuses_adaptation_gains_beyond_the_bound_by_name() {
+    let scenario = Scenario::from_toml_str(
+        "[controller]\nkind = \"adaptive_computed_torque\"\n[controller.gamma]\nplatform_mass = 1.0\n",
+        std::path::Path::new("."),
+    )
+    .unwrap();
+    let (package, _) = Package::new(&scenario, Part::Controller).unwrap();
+    let dir = std::env::temp_dir();
+    let description = Arc::new(package.description(&dir).unwrap());
+    let vr = description
+        .variables
+        .iter()
+        .position(|v| v.name == "controller.gamma.platform_mass")
+        .expect("the gain is a parameter") as u32;
+    let mut fine = Unit::new(description.clone(), &package, &dir);
+    fine.enter_initialization().unwrap();
+    fine.exit_initialization().unwrap();
+    let mut big = Unit::new(description, &package, &dir);
+    big.enter_initialization().unwrap();
+    big.set_real(vr, 5.0).unwrap();
+    let e = big.exit_initialization().unwrap_err().to_string();
+    assert!(
+        e.contains("controller.gamma.platform_mass") && e.contains("stability bound"),
+        "{e}"
+    );
+}
