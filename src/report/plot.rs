@@ -354,6 +354,37 @@ trait Drawing {
     -> Result<()>;
 }
 
+/// A plot area's corners in backend pixels and the data ranges they show:
+/// data points mapped to sub-pixel coordinates for [`SvgLines`], and the
+/// clip rectangle `(x, y, w, h)` of the area.
+struct PixelFrame {
+    /// The pixel of `(x.0, y.0)` and of `(x.1, y.1)`.
+    low: (i32, i32),
+    high: (i32, i32),
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl PixelFrame {
+    fn to_px(&self, &(vx, vy): &(f64, f64)) -> (f64, f64) {
+        let ((px0, py0), (px1, py1)) = (self.low, self.high);
+        (
+            f64::from(px0) + (vx - self.x.0) / (self.x.1 - self.x.0) * f64::from(px1 - px0),
+            f64::from(py0) + (vy - self.y.0) / (self.y.1 - self.y.0) * f64::from(py1 - py0),
+        )
+    }
+
+    fn clip(&self) -> (i32, i32, i32, i32) {
+        let ((px0, py0), (px1, py1)) = (self.low, self.high);
+        (
+            px0.min(px1),
+            py1.min(py0),
+            (px1 - px0).abs() + 1,
+            (py0 - py1).abs() + 1,
+        )
+    }
+}
+
 /// Lines written into the SVG by hand. plotters' SVG backend rounds every
 /// coordinate to a whole pixel and draws a dashed line as hundreds of
 /// separate segments; in the SVG pass the data lines are collected here
@@ -1421,20 +1452,14 @@ fn draw_panel<DB: DrawingBackend>(
     )?;
 
     // Sub-pixel mapping for the SVG: the plot's corners in backend pixels.
-    let (px0, py0) = chart.backend_coord(&(x.lo, y.lo));
-    let (px1, py1) = chart.backend_coord(&(x.hi, y.hi));
-    let to_px = |&(vx, vy): &(f64, f64)| {
-        (
-            f64::from(px0) + (vx - x.lo) / (x.hi - x.lo) * f64::from(px1 - px0),
-            f64::from(py0) + (vy - y.lo) / (y.hi - y.lo) * f64::from(py1 - py0),
-        )
+    let frame = PixelFrame {
+        low: chart.backend_coord(&(x.lo, y.lo)),
+        high: chart.backend_coord(&(x.hi, y.hi)),
+        x: (x.lo, x.hi),
+        y: (y.lo, y.hi),
     };
-    let clip = (
-        px0.min(px1),
-        py1.min(py0),
-        (px1 - px0).abs() + 1,
-        (py0 - py1).abs() + 1,
-    );
+    let to_px = |p: &(f64, f64)| frame.to_px(p);
+    let clip = frame.clip();
     let solid = panel.series.iter().filter(|s| !s.dashed).count();
     // Solid-drawn series first, in order; references on top.
     let mut order: Vec<(usize, usize)> = Vec::new();
@@ -1502,7 +1527,7 @@ fn draw_panel<DB: DrawingBackend>(
             .strip_coord_spec()
             .draw(&Text::new(
                 m.label.clone(),
-                (mx - px0.min(px1) - 6, my - py1.min(py0) + 4),
+                (mx - clip.0 - 6, my - clip.1 + 4),
                 style(TICK_SIZE)
                     .color(&mark)
                     .pos(Pos::new(HPos::Right, VPos::Top)),
@@ -1654,20 +1679,14 @@ impl Drawing for Heatmap {
         // Paths over the cells: a white halo under each line keeps it visible
         // on every colour of the map.
         if !self.paths.is_empty() {
-            let (px0, py0) = chart.backend_coord(&(x.lo, y.lo));
-            let (px1, py1) = chart.backend_coord(&(x.hi, y.hi));
-            let to_px = |&(vx, vy): &(f64, f64)| {
-                (
-                    f64::from(px0) + (vx - x.lo) / (x.hi - x.lo) * f64::from(px1 - px0),
-                    f64::from(py0) + (vy - y.lo) / (y.hi - y.lo) * f64::from(py1 - py0),
-                )
+            let frame = PixelFrame {
+                low: chart.backend_coord(&(x.lo, y.lo)),
+                high: chart.backend_coord(&(x.hi, y.hi)),
+                x: (x.lo, x.hi),
+                y: (y.lo, y.hi),
             };
-            let clip = (
-                px0.min(px1),
-                py1.min(py0),
-                (px1 - px0).abs() + 1,
-                (py0 - py1).abs() + 1,
-            );
+            let to_px = |p: &(f64, f64)| frame.to_px(p);
+            let clip = frame.clip();
             let mut entries = Vec::new();
             for (k, (label, points)) in self.paths.iter().enumerate() {
                 let colour = PATH_COLOURS[k % PATH_COLOURS.len()];
