@@ -588,17 +588,8 @@ impl Scenario {
                 "[trajectory]: the reference fails its pre-run check {e}"
             ))
         })?;
-        // The controller knows its loop: the actuators' limit (the integral
-        // action's anti-windup), the period and the reference (the
-        // adaptation's stability bound).
-        let context = BuildContext {
-            torque_limit: Some(Vector3::from(self.sim.torque_limit)),
-            control_period: Some(1.0 / self.sim.control_rate),
-            reference: Some(trajectory.as_ref()),
-        };
-        let controller = self
-            .controller
-            .build_in(estimate.clone(), &self.base_dir, &context)?;
+        let controller =
+            self.build_controller(estimate.clone(), &self.base_dir, Some(trajectory.as_ref()))?;
         Ok(Setup {
             plant,
             estimate,
@@ -606,6 +597,25 @@ impl Scenario {
             controller,
             settings: self.sim.clone(),
         })
+    }
+
+    /// The scenario's controller, built knowing its loop: the actuators'
+    /// limit (the integral action's anti-windup), the control period and,
+    /// when given, the reference (the adaptation's stability bound along it).
+    /// `base_dir` resolves the controller's files (`.fis`); the FMU passes its
+    /// resources folder.
+    pub fn build_controller(
+        &self,
+        estimate: Arc<dyn Dynamics>,
+        base_dir: &Path,
+        reference: Option<&dyn JointTrajectory>,
+    ) -> Result<Box<dyn Controller>> {
+        let context = BuildContext {
+            torque_limit: Some(Vector3::from(self.sim.torque_limit)),
+            control_period: Some(1.0 / self.sim.control_rate),
+            reference,
+        };
+        self.controller.build_in(estimate, base_dir, &context)
     }
 
     /// The largest RK4 step that stays inside RK4's stability region for the

@@ -14,7 +14,7 @@ use super::variables::{
     plant_vr as pvr,
 };
 use super::{Package, read_package};
-use crate::control::config::{BuildContext, ControllerConfig};
+use crate::control::config::ControllerConfig;
 use crate::control::{ControlInput, ControlOutput, Controller, Pid};
 use crate::dynamics::{Dynamics, FullModel};
 use crate::error::{Error, Result};
@@ -429,26 +429,21 @@ impl Unit {
             }
             Part::Controller => {
                 let estimate = scenario.estimate_model()?;
-                // Built the library's way first: that validates every setting
-                // and reads the .fis file, naming the key of a bad value. It
-                // knows its loop as in `Scenario::setup`: the actuators' limit
-                // (the integral's anti-windup), the period, and the scenario's
-                // reference (the adaptation's stability bound) where it can be
-                // built from the FMU's resources; the master feeds the
-                // reference itself, so one that cannot is left out.
+                // Built the library's way first, as `Scenario::setup` builds it:
+                // that validates every setting and reads the .fis file, naming
+                // the key of a bad value. The scenario's reference (for the
+                // adaptation's stability bound) where it can be built from the
+                // FMU's resources; the master feeds the reference itself, so
+                // one that cannot is left out.
                 let reference = scenario
                     .trajectory
                     .build(&scenario.nominal_mechanism()?, &self.resources)
                     .ok();
-                let context = BuildContext {
-                    torque_limit: Some(Vector3::from(scenario.sim.torque_limit)),
-                    control_period: Some(1.0 / scenario.sim.control_rate),
-                    reference: reference.as_deref(),
-                };
-                let built =
-                    scenario
-                        .controller
-                        .build_in(estimate.clone(), &self.resources, &context)?;
+                let built = scenario.build_controller(
+                    estimate.clone(),
+                    &self.resources,
+                    reference.as_deref(),
+                )?;
                 let law = match &scenario.controller {
                     ControllerConfig::Pid(c) => {
                         let pid = Pid::new(c.gains())?;
