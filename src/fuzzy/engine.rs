@@ -266,6 +266,12 @@ impl CompiledSystem {
                     if samples > 0 {
                         plan.x = vec![0.0; samples];
                         linspace_into(lo, hi, &mut plan.x);
+                        // Exactly the tables' size: pushed one by one, the Vec
+                        // would double its way there, holding up to 1.5 times
+                        // the tables for good and twice them while it grows
+                        // (megabytes at 100,000 samples, against the memory
+                        // bound of `spw eval`'s cache).
+                        plan.tables.reserve_exact(plan.slots.len() * samples);
                         for slot in &plan.slots {
                             let s = plan.shapes[slot.mf as usize];
                             let start = plan.tables.len();
