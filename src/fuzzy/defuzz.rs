@@ -38,6 +38,17 @@ pub fn defuzz_sampled(x: &[f64], mu: &[f64], method: DefuzzMethod) -> Option<f64
     let n = x.len().min(mu.len());
     let (x, mu) = (&x[..n], &mu[..n]);
     let mut total = 0.0;
+    if method == DefuzzMethod::Centroid {
+        // Both sums in one pass, each added in the order of its own loop (the
+        // same bits as two passes): the two chains of additions overlap
+        // instead of running one after the other.
+        let mut sum = 0.0;
+        for (&m, &xi) in mu.iter().zip(x) {
+            total += m;
+            sum += m * xi;
+        }
+        return (total != 0.0).then(|| sum / total);
+    }
     for &m in mu {
         total += m;
     }
@@ -45,13 +56,8 @@ pub fn defuzz_sampled(x: &[f64], mu: &[f64], method: DefuzzMethod) -> Option<f64
         return None;
     }
     match method {
-        DefuzzMethod::Centroid => {
-            let mut sum = 0.0;
-            for (&m, &xi) in mu.iter().zip(x) {
-                sum += m * xi;
-            }
-            Some(sum / total)
-        }
+        // Returned above.
+        DefuzzMethod::Centroid => None,
         DefuzzMethod::Bisector => {
             let half = total / 2.0;
             let mut sub = 0.0;

@@ -26,7 +26,9 @@
 use super::defuzz::{defuzz_sampled, linspace_into};
 use super::exact::{self, Cells, ExactScratch, OutputSets, SlotShape};
 use super::membership::{MembershipFunction, Shape};
-use super::system::{AggMethod, Connection, DefuzzMethod, FisKind, FuzzySystem, ImpMethod};
+use super::system::{
+    AggMethod, AndMethod, Connection, DefuzzMethod, FisKind, FuzzySystem, ImpMethod,
+};
 use crate::error::{Error, Result};
 
 /// MATLAB's default `NumSamplePoints` (evalfisOptions).
@@ -73,11 +75,18 @@ impl Resolution {
     }
 }
 
-#[derive(Clone, Copy, Debug)]
-struct Antecedent {
-    /// Index into the flat list of input membership functions.
-    mf: u32,
-    negated: bool,
+/// How the rules' firing strengths are folded. `Uniform` is the common
+/// layout (every rule joins the same number of antecedents with the same
+/// connective), evaluated as one tight loop over fixed-size chunks; `Mixed`
+/// reads each rule's own length and connective. Both fold in the same order,
+/// so they give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RuleLayout {
+    Uniform {
+        arity: usize,
+        connection: Connection,
+    },
+    Mixed,
 }
 
 /// A distinct (term, negated) consequent of one output.
@@ -125,8 +134,15 @@ pub struct CompiledSystem {
     resolution: Resolution,
     in_shapes: Vec<Shape>,
     in_offsets: Vec<usize>,
-    antecedents: Vec<Antecedent>,
+    /// Per rule, its antecedents (don't cares left out) as indices into the
+    /// workspace's memberships: `k` for input term `k`, `n + k` for `NOT k`
+    /// (`n` input terms; the complements `1 - mu` are stored after the
+    /// memberships when some rule negates).
+    antecedents: Vec<u32>,
     rule_offsets: Vec<usize>,
+    layout: RuleLayout,
+    /// Some rule has a `NOT` antecedent, so the complements are computed.
+    negations: bool,
     connection: Vec<Connection>,
     weight: Vec<f64>,
     outputs: Vec<OutputPlan>,
@@ -183,19 +199,33 @@ impl CompiledSystem {
             }
             in_offsets.push(in_shapes.len());
         }
+        let n_terms = in_shapes.len();
         let mut antecedents = Vec::new();
         let mut rule_offsets = vec![0];
         for r in &system.rules {
             for (i, &k) in r.antecedent.iter().enumerate() {
                 if k != 0 {
-                    antecedents.push(Antecedent {
-                        mf: (in_offsets[i] + k.unsigned_abs() as usize - 1) as u32,
-                        negated: k < 0,
-                    });
+                    let term = in_offsets[i] + k.unsigned_abs() as usize - 1;
+                    antecedents.push((if k < 0 { n_terms + term } else { term }) as u32);
                 }
             }
             rule_offsets.push(antecedents.len());
         }
+        let negations = antecedents.iter().any(|&a| a as usize >= n_terms);
+        let arity = rule_offsets.get(1).copied().unwrap_or(0);
+        let uniform = arity > 0
+            && rule_offsets.windows(2).all(|w| w[1] - w[0] == arity)
+            && system
+                .rules
+                .iter()
+                .all(|r| r.connection == system.rules[0].connection);
+        let layout = match (uniform, system.rules.first()) {
+            (true, Some(r)) => RuleLayout::Uniform {
+                arity,
+                connection: r.connection,
+            },
+            _ => RuleLayout::Mixed,
+        };
         let samples = match resolution {
             Resolution::Sampled(n) => n,
             Resolution::Exact => 0,
@@ -333,6 +363,8 @@ impl CompiledSystem {
             in_offsets,
             antecedents,
             rule_offsets,
+            layout,
+            negations,
             connection: system.rules.iter().map(|r| r.connection).collect(),
             weight: system.rules.iter().map(|r| r.weight).collect(),
             outputs,
@@ -362,7 +394,7 @@ impl CompiledSystem {
     /// Scratch space sized for this system.
     pub fn workspace(&self) -> Workspace {
         Workspace {
-            mu: vec![0.0; self.in_shapes.len()],
+            mu: vec![0.0; 2 * self.in_shapes.len()],
             firing: vec![0.0; self.weight.len()],
             level: vec![0.0; self.max_slots],
             agg: vec![0.0; self.samples],
@@ -410,39 +442,20 @@ impl CompiledSystem {
             return Err(Error::NonFinite(format!("fuzzy input {}", i + 1)));
         }
         // 1. Membership of every input term, at the input as given.
+        let n_terms = self.in_shapes.len();
         for (i, &x) in inputs.iter().enumerate() {
             for k in self.in_offsets[i]..self.in_offsets[i + 1] {
                 ws.mu[k] = self.in_shapes[k].eval(x);
             }
         }
-        // 2-3. Firing strengths.
-        let and = self.system.and_method;
-        let or = self.system.or_method;
-        let mut total = 0.0;
-        for r in 0..self.weight.len() {
-            let ante = &self.antecedents[self.rule_offsets[r]..self.rule_offsets[r + 1]];
-            let value = |a: &Antecedent| {
-                let m = ws.mu[a.mf as usize];
-                if a.negated { 1.0 - m } else { m }
-            };
-            // Don't cares are left out: they are the operator's neutral element.
-            let mut acc = value(&ante[0]);
-            match self.connection[r] {
-                Connection::And => {
-                    for a in &ante[1..] {
-                        acc = and.apply(acc, value(a));
-                    }
-                }
-                Connection::Or => {
-                    for a in &ante[1..] {
-                        acc = or.apply(acc, value(a));
-                    }
-                }
+        if self.negations {
+            let (mu, not) = ws.mu.split_at_mut(n_terms);
+            for (c, &m) in not.iter_mut().zip(mu.iter()) {
+                *c = 1.0 - m;
             }
-            let w = self.weight[r] * acc;
-            ws.firing[r] = w;
-            total += w;
         }
+        // 2-3. Firing strengths.
+        let total = self.fire(ws);
         // 4. No rule fires: the middle of every range.
         if total == 0.0 {
             for (y, p) in outputs.iter_mut().zip(&self.outputs) {
@@ -459,6 +472,71 @@ impl CompiledSystem {
             }
         }
         Ok(())
+    }
+
+    /// Steps 2-3: every rule's firing strength (weight applied) into
+    /// `ws.firing`; returns their sum. Don't cares are left out: they are the
+    /// operator's neutral element.
+    fn fire(&self, ws: &mut Workspace) -> f64 {
+        let and = self.system.and_method;
+        let or = self.system.or_method;
+        let mu = &ws.mu[..];
+        let firing = &mut ws.firing[..];
+        match self.layout {
+            RuleLayout::Uniform { arity, connection } => match (connection, arity) {
+                // The two connectives' methods as separate loops, so that each
+                // compiles without a branch on the method.
+                (Connection::And, 2) => match and {
+                    AndMethod::Min => {
+                        fire_pairs(mu, &self.antecedents, &self.weight, firing, |a, b| {
+                            if a < b { a } else { b }
+                        })
+                    }
+                    AndMethod::Prod => {
+                        fire_pairs(mu, &self.antecedents, &self.weight, firing, |a, b| a * b)
+                    }
+                },
+                (Connection::And, _) => fire_chunks(
+                    mu,
+                    &self.antecedents,
+                    arity,
+                    &self.weight,
+                    firing,
+                    |a, b| and.apply(a, b),
+                ),
+                (Connection::Or, _) => fire_chunks(
+                    mu,
+                    &self.antecedents,
+                    arity,
+                    &self.weight,
+                    firing,
+                    |a, b| or.apply(a, b),
+                ),
+            },
+            RuleLayout::Mixed => {
+                let mut total = 0.0;
+                for r in 0..self.weight.len() {
+                    let ante = &self.antecedents[self.rule_offsets[r]..self.rule_offsets[r + 1]];
+                    let mut acc = mu[ante[0] as usize];
+                    match self.connection[r] {
+                        Connection::And => {
+                            for &a in &ante[1..] {
+                                acc = and.apply(acc, mu[a as usize]);
+                            }
+                        }
+                        Connection::Or => {
+                            for &a in &ante[1..] {
+                                acc = or.apply(acc, mu[a as usize]);
+                            }
+                        }
+                    }
+                    let w = self.weight[r] * acc;
+                    firing[r] = w;
+                    total += w;
+                }
+                total
+            }
+        }
     }
 
     /// Evaluates into a new vector (a convenience off the hot path).
@@ -502,16 +580,19 @@ impl CompiledSystem {
         let method = self.system.defuzz_method;
         // With max aggregation the rules naming the same consequent merge
         // exactly: max_r imp(w_r, mu) = imp(max_r w_r, mu) for min and prod.
+        // Each slot's rules are listed in rule order, so the maximum is
+        // taken in the same order as a pass over all the rules would.
         if agg == AggMethod::Max {
             let level = &mut ws.level[..plan.slots.len()];
-            level.fill(0.0);
-            for (r, slot) in plan.rule_slot.iter().enumerate() {
-                if let Some(s) = slot {
-                    let l = &mut level[*s as usize];
-                    if ws.firing[r] > *l {
-                        *l = ws.firing[r];
+            for (s, l) in level.iter_mut().enumerate() {
+                let mut top = 0.0;
+                for &r in &plan.slot_rules[plan.slot_start[s]..plan.slot_start[s + 1]] {
+                    let w = ws.firing[r as usize];
+                    if w > top {
+                        top = w;
                     }
                 }
+                *l = top;
             }
         }
         let result = match self.resolution {
@@ -620,6 +701,53 @@ fn max_of_scaled(agg: &mut [f64], table: &[f64], w: f64) {
     }
 }
 
+/// The firing strengths of rules of two antecedents each, joined by `op`.
+#[inline]
+fn fire_pairs(
+    mu: &[f64],
+    antecedents: &[u32],
+    weight: &[f64],
+    firing: &mut [f64],
+    op: impl Fn(f64, f64) -> f64,
+) -> f64 {
+    let (pairs, _) = antecedents.as_chunks::<2>();
+    let mut total = 0.0;
+    for ((&[a, b], &w), f) in pairs.iter().zip(weight).zip(firing.iter_mut()) {
+        let v = w * op(mu[a as usize], mu[b as usize]);
+        *f = v;
+        total += v;
+    }
+    total
+}
+
+/// The firing strengths of rules of `arity` antecedents each, folded by `op`
+/// from the first.
+#[inline]
+fn fire_chunks(
+    mu: &[f64],
+    antecedents: &[u32],
+    arity: usize,
+    weight: &[f64],
+    firing: &mut [f64],
+    op: impl Fn(f64, f64) -> f64,
+) -> f64 {
+    let mut total = 0.0;
+    for ((ante, &w), f) in antecedents
+        .chunks_exact(arity)
+        .zip(weight)
+        .zip(firing.iter_mut())
+    {
+        let mut acc = mu[ante[0] as usize];
+        for &a in &ante[1..] {
+            acc = op(acc, mu[a as usize]);
+        }
+        let v = w * acc;
+        *f = v;
+        total += v;
+    }
+    total
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -643,6 +771,104 @@ mod tests {
             }
         }
         defuzz_sampled(&plan.x, &aggv, sys.system.defuzz_method).unwrap_or(plan.mid)
+    }
+
+    /// MATLAB's fold of the firing strengths, rule by rule as written: each
+    /// antecedent's membership (or its complement), the AND or OR method
+    /// from the first, times the weight.
+    fn firing_as_written(sys: &CompiledSystem, inputs: &[f64]) -> Vec<f64> {
+        let system = &sys.system;
+        system
+            .rules
+            .iter()
+            .map(|rule| {
+                let mut acc: Option<f64> = None;
+                for (i, &k) in rule.antecedent.iter().enumerate() {
+                    if k == 0 {
+                        continue;
+                    }
+                    let shape = system.inputs[i].terms[k.unsigned_abs() as usize - 1]
+                        .mf
+                        .shape()
+                        .unwrap();
+                    let m = shape.eval(inputs[i]);
+                    let m = if k < 0 { 1.0 - m } else { m };
+                    acc = Some(match (acc, rule.connection) {
+                        (None, _) => m,
+                        (Some(a), Connection::And) => system.and_method.apply(a, m),
+                        (Some(a), Connection::Or) => system.or_method.apply(a, m),
+                    });
+                }
+                rule.weight * acc.unwrap()
+            })
+            .collect()
+    }
+
+    /// The firing strengths of every rule layout (two antecedents each, three,
+    /// mixed lengths with don't cares, OR rules, NOT antecedents, both AND
+    /// and OR methods) are bit for bit the rule-by-rule fold; fails if the
+    /// complements, the chunking or a method is off.
+    #[test]
+    fn firing_strengths_of_every_layout_are_bit_for_bit_the_rule_by_rule_fold() {
+        let terms = "NumMFs=3\nMF1='lo':'trimf',[-1 0 0.6]\nMF2='mid':'gaussmf',[0.2 0.5]\n\
+                     MF3='hi':'smf',[0.3 1]\n";
+        let system = |inputs: usize, and: &str, or: &str, rules: &str| {
+            let mut text = format!(
+                "[System]\nName='t'\nType='mamdani'\nNumInputs={inputs}\nNumOutputs=1\n\
+                 NumRules={}\nAndMethod='{and}'\nOrMethod='{or}'\nImpMethod='min'\n\
+                 AggMethod='max'\nDefuzzMethod='centroid'\n",
+                rules.lines().count()
+            );
+            for i in 1..=inputs {
+                text += &format!("[Input{i}]\nName='x{i}'\nRange=[0 1]\n{terms}");
+            }
+            text += &format!("[Output1]\nName='y'\nRange=[0 1]\n{terms}[Rules]\n{rules}");
+            read_fis(&text).unwrap()
+        };
+        let systems = [
+            default_self_tuning(),
+            system(
+                2,
+                "prod",
+                "max",
+                "1 2, 3 (1) : 1\n3 -1, 2 (0.5) : 1\n2 2, 1 (1) : 1\n",
+            ),
+            system(2, "min", "probor", "1 2, 3 (1) : 2\n-3 1, 2 (0.7) : 2\n"),
+            system(
+                3,
+                "min",
+                "max",
+                "1 2 3, 3 (1) : 1\n3 -1 2, 2 (0.5) : 1\n2 2 -2, 1 (1) : 1\n",
+            ),
+            system(
+                3,
+                "prod",
+                "probor",
+                "1 0 3, 3 (1) : 1\n0 -1 0, 2 (0.5) : 2\n2 2 -2, 1 (1) : 2\n",
+            ),
+        ];
+        for system in &systems {
+            let compiled = CompiledSystem::new(system, Resolution::default()).unwrap();
+            let mut ws = compiled.workspace();
+            let n_in = compiled.num_inputs();
+            let mut out = vec![0.0; compiled.num_outputs()];
+            let [lo, hi] = system.inputs[0].range;
+            for k in 0..=300 {
+                let inputs: Vec<f64> = (0..n_in)
+                    .map(|i| lo + (hi - lo) * ((k * (7 + 5 * i)) % 301) as f64 / 300.0)
+                    .collect();
+                compiled.evaluate(&inputs, &mut out, &mut ws).unwrap();
+                let want = firing_as_written(&compiled, &inputs);
+                for (got, want) in ws.firing().iter().zip(&want) {
+                    assert_eq!(
+                        got.to_bits(),
+                        want.to_bits(),
+                        "{} at {inputs:?}",
+                        system.name
+                    );
+                }
+            }
+        }
     }
 
     /// Keeping to the supports changes no bit, for every defuzzification,
