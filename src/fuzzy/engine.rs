@@ -515,10 +515,13 @@ impl CompiledSystem {
             },
             RuleLayout::Mixed => {
                 let mut total = 0.0;
-                for r in 0..self.weight.len() {
-                    let ante = &self.antecedents[self.rule_offsets[r]..self.rule_offsets[r + 1]];
+                let rules = self.rule_offsets.windows(2).zip(&self.connection);
+                for ((span, connection), (&weight, f)) in
+                    rules.zip(self.weight.iter().zip(firing.iter_mut()))
+                {
+                    let ante = &self.antecedents[span[0]..span[1]];
                     let mut acc = mu[ante[0] as usize];
-                    match self.connection[r] {
+                    match connection {
                         Connection::And => {
                             for &a in &ante[1..] {
                                 acc = and.apply(acc, mu[a as usize]);
@@ -530,8 +533,8 @@ impl CompiledSystem {
                             }
                         }
                     }
-                    let w = self.weight[r] * acc;
-                    firing[r] = w;
+                    let w = weight * acc;
+                    *f = w;
                     total += w;
                 }
                 total
