@@ -635,12 +635,7 @@ impl CompiledSystem {
                         if w > 0.0 && a < b {
                             let table = &plan.tables[s * n + a..s * n + b];
                             let part = &mut aggv[a..b];
-                            // One loop per implication, so that each compiles
-                            // to branch-free vector code.
-                            match imp {
-                                ImpMethod::Min => max_of_clipped(part, table, w),
-                                ImpMethod::Prod => max_of_scaled(part, table, w),
-                            }
+                            aggregate_max(part, table, w, imp);
                         }
                     }
                 } else {
@@ -686,21 +681,45 @@ impl CompiledSystem {
     }
 }
 
-/// `a = max(a, min(w, m))` element-wise (min implication, max aggregation).
+/// `a = max(a, imp(w, m))` element-wise (max aggregation): the inner loop
+/// of the sampled path, on 256-bit vectors where the processor has AVX.
+/// The same comparisons and products in every case (min and max are exact,
+/// and each element is computed on its own), so the same bits.
 #[inline]
-fn max_of_clipped(agg: &mut [f64], table: &[f64], w: f64) {
-    for (a, &m) in agg.iter_mut().zip(table) {
-        let v = if w < m { w } else { m };
-        *a = if v > *a { v } else { *a };
+fn aggregate_max(agg: &mut [f64], table: &[f64], w: f64, imp: ImpMethod) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has just been found to support AVX, the only
+        // requirement of the `target_feature` function.
+        unsafe { aggregate_max_avx(agg, table, w, imp) };
+        return;
     }
+    aggregate_max_portable(agg, table, w, imp);
 }
 
-/// `a = max(a, w m)` element-wise (product implication, max aggregation).
-#[inline]
-fn max_of_scaled(agg: &mut [f64], table: &[f64], w: f64) {
-    for (a, &m) in agg.iter_mut().zip(table) {
-        let v = w * m;
-        *a = if v > *a { v } else { *a };
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn aggregate_max_avx(agg: &mut [f64], table: &[f64], w: f64, imp: ImpMethod) {
+    aggregate_max_portable(agg, table, w, imp);
+}
+
+#[inline(always)]
+fn aggregate_max_portable(agg: &mut [f64], table: &[f64], w: f64, imp: ImpMethod) {
+    // One loop per implication, so that each compiles to branch-free
+    // vector code.
+    match imp {
+        ImpMethod::Min => {
+            for (a, &m) in agg.iter_mut().zip(table) {
+                let v = if w < m { w } else { m };
+                *a = if v > *a { v } else { *a };
+            }
+        }
+        ImpMethod::Prod => {
+            for (a, &m) in agg.iter_mut().zip(table) {
+                let v = w * m;
+                *a = if v > *a { v } else { *a };
+            }
+        }
     }
 }
 
@@ -869,6 +888,36 @@ mod tests {
                         "{} at {inputs:?}",
                         system.name
                     );
+                }
+            }
+        }
+    }
+
+    /// The vector and the portable inner loops agree bit for bit, at every
+    /// length (the vector loop's remainders), for both implications, with
+    /// ties, zeros and signed zeros.
+    #[test]
+    fn vector_and_portable_aggregation_agree_bit_for_bit() {
+        let mut s = 0.318_f64;
+        let mut next = || {
+            s = (s * 9301.0 + 0.4929).fract();
+            match (s * 10.0) as u32 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => 0.5,
+                _ => s,
+            }
+        };
+        for len in 0..40 {
+            let table: Vec<f64> = (0..len).map(|_| next()).collect();
+            let start: Vec<f64> = (0..len).map(|_| next()).collect();
+            for imp in [ImpMethod::Min, ImpMethod::Prod] {
+                for w in [0.5, 1.0, 0.25, next()] {
+                    let (mut a, mut b) = (start.clone(), start.clone());
+                    aggregate_max(&mut a, &table, w, imp);
+                    aggregate_max_portable(&mut b, &table, w, imp);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&a), bits(&b), "len {len}, {imp:?}, w {w}");
                 }
             }
         }
