@@ -111,10 +111,17 @@ pub fn main() -> ExitCode {
     spw::report::output::set_writer(name, cli.force);
     // An interrupted command leaves no staging folder behind (the old output
     // stays, or the new one is complete); exit status 130 as after SIGINT.
-    if let Err(e) = ctrlc::set_handler(|| {
-        spw::report::output::remove_staging();
-        std::process::exit(130);
-    }) {
+    // Not for `spw eval`, which writes no file: the handler is a thread, and
+    // a thread's first allocation makes glibc reserve a 64 MB malloc arena,
+    // which under the 100 MB `ulimit -v` of the eval memory tests left too
+    // little room whenever that thread started before the cache had filled
+    // (one run in 20 to 40 failed a 5.6 MB allocation).
+    if !matches!(cli.command, Command::Eval)
+        && let Err(e) = ctrlc::set_handler(|| {
+            spw::report::output::remove_staging();
+            std::process::exit(130);
+        })
+    {
         eprintln!("warning: cannot catch SIGINT/SIGTERM: {e}");
     }
     let result = match cli.command {

@@ -168,3 +168,47 @@ fn eval_answered_with_a_stale_fis_file_of_same_size_and_time() {
     assert!(child.wait().unwrap().success());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The memory test under a 100 MB `ulimit -v` failed one run in 20 to 40
+/// ("memory allocation of 5599944 bytes failed"): the Ctrl-C handler's
+/// thread, started for every command, made glibc reserve a second 64 MB
+/// malloc arena (address space, counted by the limit) whenever it allocated
+/// before the cache had filled. `spw eval` writes no file and needs no
+/// handler: it runs on one thread, and its address space stays far below
+/// the limit.
+#[test]
+fn eval_memory_test_failed_when_the_signal_thread_took_a_64_mb_arena() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spw"))
+        .arg("eval")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    stdin
+        .write_all(b"{\"op\":\"fuzzy\",\"inputs\":[0.5,0.5],\"samples\":100000}\n")
+        .unwrap();
+    stdin.flush().unwrap();
+    let mut reply = String::new();
+    stdout.read_line(&mut reply).unwrap();
+    assert!(reply.starts_with("{\"outputs\":["), "{reply}");
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
+    drop(stdin);
+    assert!(child.wait().unwrap().success());
+    let field = |name: &str| -> u64 {
+        let line = status
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("{name} in /proc/PID/status:\n{status}"));
+        line[name.len()..]
+            .trim()
+            .trim_end_matches(" kB")
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(field("Threads:"), 1, "{status}");
+    // The binary, its libraries, the stack and one 100,000-sample system:
+    // about 30 MB (146 MB with the second arena).
+    assert!(field("VmPeak:") < 60 << 10, "{status}");
+}
