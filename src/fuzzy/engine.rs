@@ -898,7 +898,7 @@ mod tests {
     /// ties, zeros and signed zeros.
     #[test]
     fn vector_and_portable_aggregation_agree_bit_for_bit() {
-        let mut s = 0.318_f64;
+        let mut s = 0.3127_f64;
         let mut next = || {
             s = (s * 9301.0 + 0.4929).fract();
             match (s * 10.0) as u32 {
