@@ -2,12 +2,26 @@
 //! through the binary, with the exact reply checked.
 
 use std::io::{BufRead, BufReader, Write};
-use std::process::{Command, Stdio};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 
 use serde_json::{Value, json};
 use spw::fuzzy::{CompiledSystem, Resolution, read_fis};
 
 use crate::eval::spw_eval_limited;
+
+/// `spw eval` with its standard input and output, for a test that talks to
+/// it line by line.
+fn interactive_eval() -> (Child, ChildStdin, BufReader<ChildStdout>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spw"))
+        .arg("eval")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stdin = child.stdin.take().unwrap();
+    let stdout = BufReader::new(child.stdout.take().unwrap());
+    (child, stdin, stdout)
+}
 
 fn eval_lines(input: &[u8]) -> Vec<String> {
     let (replies, stderr, status) = spw_eval_limited(input, 100);
@@ -121,14 +135,7 @@ fn eval_answered_with_a_stale_fis_file_of_same_size_and_time() {
     std::fs::write(&path, &original).unwrap();
     let mtime = std::fs::metadata(&path).unwrap().modified().unwrap();
 
-    let mut child = Command::new(env!("CARGO_BIN_EXE_spw"))
-        .arg("eval")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let (mut child, mut stdin, mut stdout) = interactive_eval();
     let line = format!(
         "{{\"op\":\"fuzzy\",\"inputs\":[1.2,-0.4],\"fis\":\"{}\"}}\n",
         path.display()
@@ -178,14 +185,7 @@ fn eval_answered_with_a_stale_fis_file_of_same_size_and_time() {
 /// the limit.
 #[test]
 fn eval_memory_test_failed_when_the_signal_thread_took_a_64_mb_arena() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_spw"))
-        .arg("eval")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let (mut child, mut stdin, mut stdout) = interactive_eval();
     stdin
         .write_all(b"{\"op\":\"fuzzy\",\"inputs\":[0.5,0.5],\"samples\":100000}\n")
         .unwrap();
