@@ -18,7 +18,7 @@
 //! ```
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, mpsc};
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -32,11 +32,11 @@ use crate::error::{Error, Result};
 use crate::mechanism::{Mechanism, MechanismConfig};
 use crate::sim::integrator::RK4_STABILITY_LIMIT;
 use crate::sim::{
-    Disturbance, Friction, IntegratorConfig, Metrics, Plant, SimResult, SimSettings, fmt_number,
-    simulate,
+    Disturbance, Friction, IntegratorConfig, LogRow, Metrics, Plant, SimResult, SimSettings,
+    Simulation, Step, control_periods, fmt_number, simulate,
 };
 use crate::trajectory::JointTrajectory;
-use crate::trajectory::{TrajectoryConfig, check_trajectory};
+use crate::trajectory::{Prefetched, TrajectoryConfig, check_trajectory};
 
 /// Sampling step of the pre-run check of the reference, s. Coarser than the
 /// control period so that thousands of runs of a study do not each pay for a
@@ -145,6 +145,107 @@ impl Default for Scenario {
     fn default() -> Self {
         Scenario::from_toml_str(PAPER_SCENARIO, Path::new("."))
             .expect("the embedded paper scenario is valid")
+    }
+}
+
+/// Rows per chunk that [`StartedRun::run_overlapped`] hands to the other
+/// thread: small enough that the last one (formatted after the loop ends)
+/// costs little, large enough that waking the thread is rare.
+const CHUNK_ROWS: usize = 128;
+
+/// What takes a run's log as [`StartedRun::run_overlapped`] writes it: on
+/// another thread, every row once, in order, in chunks. A sink that fails
+/// keeps its error for its caller: the run goes on.
+pub trait RowSink: Send {
+    fn rows(&mut self, chunk: &[LogRow]);
+}
+
+/// A run whose scenario has passed every check that comes before the first
+/// step ([`Scenario::start`]).
+pub struct StartedRun {
+    sim: Simulation<Box<Plant>, Box<dyn Controller>, Arc<Prefetched<Box<dyn JointTrajectory>>>>,
+    reference: Arc<Prefetched<Box<dyn JointTrajectory>>>,
+    settling_band: f64,
+}
+
+impl StartedRun {
+    /// Runs to the end on this thread, the same steps as [`Scenario::run`]
+    /// (so the same result, bit for bit), while a second thread first
+    /// computes the reference at the sampling instants ahead of the loop
+    /// ([`Prefetched`]) and then hands the log to `sink` in chunks of
+    /// [`CHUNK_ROWS`] as the loop logs them, keeping the rows for the result.
+    /// On two cores the loop then pays for neither: what `spw simulate`
+    /// uses to format `timeseries.csv` while the wrist is simulated.
+    /// `progress` gets the fraction done, as in [`Scenario::run`].
+    pub fn run_overlapped(
+        self,
+        progress: &mut dyn FnMut(f64),
+        sink: &mut dyn RowSink,
+    ) -> RunOutput {
+        let StartedRun {
+            mut sim,
+            reference,
+            settling_band,
+        } = self;
+        let rows_expected = sim.control_steps();
+        let (full, to_format) = mpsc::channel::<Vec<LogRow>>();
+        let (recycle, emptied) = mpsc::channel::<Vec<LogRow>>();
+        let start = Instant::now();
+        let (rows, elapsed) = std::thread::scope(|s| {
+            let reference = &reference;
+            let worker = s.spawn(move || {
+                reference.fill();
+                let mut rows = Vec::with_capacity(rows_expected);
+                for mut chunk in to_format {
+                    sink.rows(&chunk);
+                    rows.extend_from_slice(&chunk);
+                    chunk.clear();
+                    // The loop may have ended and stopped taking chunks back.
+                    let _ = recycle.send(chunk);
+                }
+                rows
+            });
+            // The loop of `simulate`, its progress calls included.
+            let periods = rows_expected - 1;
+            let report_every = (periods / 100).max(1);
+            let mut chunk = Vec::with_capacity(CHUNK_ROWS);
+            let mut k = 0;
+            while let Step::Row(row) = sim.step() {
+                chunk.push(row);
+                if chunk.len() == CHUNK_ROWS {
+                    let next = emptied
+                        .try_recv()
+                        .unwrap_or_else(|_| Vec::with_capacity(CHUNK_ROWS));
+                    // A worker that is gone has panicked: join says so below.
+                    let _ = full.send(std::mem::replace(&mut chunk, next));
+                }
+                if k % report_every == 0 && k < periods && !sim.is_done() {
+                    progress(k as f64 / periods as f64);
+                }
+                k += 1;
+            }
+            progress(1.0);
+            let elapsed = start.elapsed().as_secs_f64();
+            reference.stop();
+            if !chunk.is_empty() {
+                let _ = full.send(chunk);
+            }
+            drop(full);
+            let rows = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (rows, elapsed)
+        });
+        let controller = sim.controller().name().to_string();
+        let gain_units = sim.controller().gain_units();
+        let result = sim.into_result(rows);
+        let metrics = Metrics::from_result(&result, settling_band, elapsed);
+        RunOutput {
+            result,
+            metrics,
+            controller,
+            gain_units,
+        }
     }
 }
 
@@ -710,6 +811,35 @@ impl Scenario {
             metrics,
             controller: setup.controller.name().to_string(),
             gain_units: setup.controller.gain_units(),
+        })
+    }
+
+    /// Starts the scenario's run: [`Self::setup`] and [`Simulation::new`],
+    /// so that every error of a scenario that cannot start comes here (the
+    /// errors of [`Self::run`]); [`StartedRun::run_overlapped`] then runs
+    /// it with its log handed to another thread as it grows.
+    pub fn start(&self) -> Result<StartedRun> {
+        let setup = self.setup()?;
+        let settings = setup.settings.clone();
+        let period = 1.0 / settings.control_rate;
+        let duration = settings
+            .duration
+            .unwrap_or_else(|| setup.trajectory.duration());
+        // The rows of a complete run; a size past the bound (or a setting
+        // that gives none) gets no table here and its error from
+        // Simulation::new just below.
+        let instants = control_periods(duration, settings.control_rate).map_or(0, |n| n + 1);
+        let reference = Arc::new(Prefetched::new(setup.trajectory, period, instants));
+        let sim = Simulation::new(
+            Box::new(setup.plant),
+            setup.controller,
+            reference.clone(),
+            &settings,
+        )?;
+        Ok(StartedRun {
+            sim,
+            reference,
+            settling_band: self.sim.settling_band,
         })
     }
 

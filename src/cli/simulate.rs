@@ -2,10 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use spw::report::output::{StagedDir, check_destination};
+use spw::report::output::check_destination;
 use spw::report::run;
 use spw::scenario::{RunOutput, Scenario};
 use spw::sim::Outcome;
@@ -55,14 +55,6 @@ fn progress_bar(label: &str) -> ProgressBar {
     bar
 }
 
-/// Runs one scenario with a progress bar.
-pub fn run_with_progress(scenario: &Scenario, label: &str) -> Result<RunOutput> {
-    let bar = progress_bar(label);
-    let out = scenario.run(&mut |f| bar.set_position((f * 1000.0) as u64))?;
-    bar.finish_and_clear();
-    Ok(out)
-}
-
 /// The one-screen summary of a run, and where its files are.
 pub fn print_summary(scenario: &Scenario, out: &RunOutput, dir: &Path) {
     print!("{}", run::summary_text(scenario, out));
@@ -74,9 +66,11 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let target = a.out.clone().unwrap_or_else(|| scenario.output_dir());
     let figures_on = scenario.output.figures && !a.no_figures;
     check_destination(&target)?;
-    let out = run_with_progress(&scenario, &scenario.name).context("running the scenario")?;
-    let dir = StagedDir::new(&target)?;
-    run::write_run_files(&dir.path(""), &scenario, &out, figures_on)?;
+    let bar = progress_bar(&scenario.name);
+    let (dir, out) = run::run_to_folder(&scenario, &target, figures_on, &mut |f| {
+        bar.set_position((f * 1000.0) as u64)
+    })?;
+    bar.finish_and_clear();
     if figures_on && !out.result.rows.is_empty() {
         dir.write(
             "report.html",

@@ -1,16 +1,19 @@
 //! The files of one run: `scenario.toml`, `timeseries.csv`, `summary.json` and its figures.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::fs::File;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
 use crate::dynamics::regressor::{
     LumpedParameters, N_PARAMETERS, PARAMETER_NAMES, ParameterVector,
 };
-use crate::error::{IoContext as _, Result};
-use crate::scenario::{RunOutput, Scenario};
-use crate::sim::{Metrics, Outcome, SimResult};
+use crate::error::{Context as _, Error, IoContext as _, Result};
+use crate::report::output::StagedDir;
+use crate::scenario::{RowSink, RunOutput, Scenario};
+use crate::sim::{LogRow, Metrics, Outcome, SimResult};
 
 /// The column names of `timeseries.csv`, in order.
 pub fn timeseries_header() -> String {
@@ -57,8 +60,20 @@ pub fn estimate_columns() -> impl Iterator<Item = String> {
 /// none), and only then.
 pub fn timeseries_csv(result: &SimResult) -> String {
     let estimates = result.rows.iter().any(|r| r.estimate.is_some());
-    let per_row = if estimates { 1000 } else { 700 };
-    let mut out = String::with_capacity(result.rows.len() * per_row + 768);
+    let mut out = String::with_capacity(result.rows.len() * row_bytes(estimates) + 768);
+    push_timeseries_header(&mut out, estimates);
+    push_timeseries_rows(&mut out, &mut ryu::Buffer::new(), &result.rows, estimates);
+    out
+}
+
+/// About the bytes of one row of `timeseries.csv` (a little more: what a
+/// buffer reserves).
+fn row_bytes(estimates: bool) -> usize {
+    if estimates { 1000 } else { 700 }
+}
+
+/// The header line of `timeseries.csv`, with the estimate's columns or without.
+fn push_timeseries_header(out: &mut String, estimates: bool) {
     out.push_str(&timeseries_header());
     if estimates {
         for c in estimate_columns() {
@@ -67,23 +82,25 @@ pub fn timeseries_csv(result: &SimResult) -> String {
         }
     }
     out.push('\n');
-    let mut buf = ryu::Buffer::new();
-    let buf = &mut buf;
+}
+
+/// The lines of `rows` in `timeseries.csv` (see [`timeseries_csv`]).
+fn push_timeseries_rows(out: &mut String, buf: &mut ryu::Buffer, rows: &[LogRow], estimates: bool) {
     let num = |out: &mut String, buf: &mut ryu::Buffer, x: f64| {
         out.push(',');
         push_decimal(out, buf, x);
     };
-    for r in &result.rows {
-        push_decimal(&mut out, buf, r.t);
+    for r in rows {
+        push_decimal(out, buf, r.t);
         for i in 0..3 {
             for v in [r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]] {
-                num(&mut out, buf, v);
+                num(out, buf, v);
             }
             // A controller without PD gains leaves their columns empty.
             match &r.gains {
                 Some(g) => {
-                    num(&mut out, buf, g.kp[i]);
-                    num(&mut out, buf, g.kd[i]);
+                    num(out, buf, g.kp[i]);
+                    num(out, buf, g.kd[i]);
                 }
                 None => out.push_str(",,"),
             }
@@ -97,22 +114,109 @@ pub fn timeseries_csv(result: &SimResult) -> String {
             r.p.z,
             r.task_error,
         ] {
-            num(&mut out, buf, v);
+            num(out, buf, v);
         }
         for i in 0..3 {
-            num(&mut out, buf, r.q_measured[i]);
-            num(&mut out, buf, r.qd_measured[i]);
+            num(out, buf, r.q_measured[i]);
+            num(out, buf, r.qd_measured[i]);
         }
         out.push_str(if r.saturated { ",1" } else { ",0" });
         if estimates {
             match &r.estimate {
-                Some(theta) => theta.iter().for_each(|&v| num(&mut out, buf, v)),
+                Some(theta) => theta.iter().for_each(|&v| num(out, buf, v)),
                 None => (0..N_PARAMETERS).for_each(|_| out.push(',')),
             }
         }
         out.push('\n');
     }
-    out
+}
+
+/// `timeseries.csv` written while the run goes on ([`RowSink`]): each chunk
+/// of rows formatted and appended to the file as it comes, so that neither
+/// the whole text nor the time to format it waits for the end of the run.
+/// The bytes are [`timeseries_csv`]'s: the estimate's columns are decided
+/// by the first row (a controller that adapts reports its estimate from the
+/// first step on), and should a later row disagree, [`finish`](Self::finish)
+/// writes the file again from the whole log.
+pub struct TimeseriesWriter {
+    path: PathBuf,
+    file: Option<File>,
+    text: String,
+    digits: ryu::Buffer,
+    /// Whether the header has the estimate's columns, once the first row came.
+    estimates: Option<bool>,
+    /// A row came whose estimate the header does not match.
+    rewrite: bool,
+    error: Option<Error>,
+}
+
+impl TimeseriesWriter {
+    /// Creates (truncates) `path`, in a folder being staged.
+    pub fn create(path: &Path) -> Result<Self> {
+        let file = File::create(path).io("writing", path)?;
+        Ok(TimeseriesWriter {
+            path: path.to_path_buf(),
+            file: Some(file),
+            text: String::new(),
+            digits: ryu::Buffer::new(),
+            estimates: None,
+            rewrite: false,
+            error: None,
+        })
+    }
+
+    fn write_text(&mut self) {
+        if let (None, Some(file)) = (&self.error, &mut self.file)
+            && let Err(e) = file.write_all(self.text.as_bytes())
+        {
+            self.error = Some(Error::io("writing", &self.path, e));
+        }
+        self.text.clear();
+    }
+
+    /// Completes the file for the run's `result` (the rows it was given):
+    /// the header of a run without rows, the whole file again in the rare
+    /// case above; the first error of a write.
+    pub fn finish(mut self, result: &SimResult) -> Result<()> {
+        if self.rewrite {
+            self.text = timeseries_csv(result);
+            self.error = None;
+            self.file = Some(File::create(&self.path).io("writing", &self.path)?);
+        } else if self.estimates.is_none() {
+            push_timeseries_header(&mut self.text, false);
+        }
+        self.write_text();
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+impl RowSink for TimeseriesWriter {
+    fn rows(&mut self, chunk: &[LogRow]) {
+        let Some(first) = chunk.first() else {
+            return;
+        };
+        let estimates = match self.estimates {
+            Some(e) => e,
+            None => {
+                let e = first.estimate.is_some();
+                self.estimates = Some(e);
+                push_timeseries_header(&mut self.text, e);
+                e
+            }
+        };
+        if !estimates && chunk.iter().any(|r| r.estimate.is_some()) {
+            self.rewrite = true;
+        }
+        if self.rewrite || self.error.is_some() {
+            return;
+        }
+        self.text.reserve(chunk.len() * row_bytes(estimates));
+        push_timeseries_rows(&mut self.text, &mut self.digits, chunk, estimates);
+        self.write_text();
+    }
 }
 
 /// The number of binary digits after the point of a finite, non-zero `x`
@@ -286,13 +390,24 @@ pub fn write_run_files(
     out: &RunOutput,
     figures: bool,
 ) -> Result<()> {
+    let path = dir.join("timeseries.csv");
+    std::fs::write(&path, timeseries_csv(&out.result).as_bytes()).io("writing", &path)?;
+    write_files_but_timeseries(dir, scenario, out, figures)
+}
+
+/// [`write_run_files`] but `timeseries.csv`.
+fn write_files_but_timeseries(
+    dir: &Path,
+    scenario: &Scenario,
+    out: &RunOutput,
+    figures: bool,
+) -> Result<()> {
     let controller = out.controller.as_str();
     let write = |name: &str, bytes: &[u8]| {
         let path = dir.join(name);
         std::fs::write(&path, bytes).io("writing", &path)
     };
     write("scenario.toml", scenario.to_toml_string()?.as_bytes())?;
-    write("timeseries.csv", timeseries_csv(&out.result).as_bytes())?;
     let summary = summary_json(&scenario.name, controller, &out.result, &out.metrics);
     write(
         "summary.json",
@@ -309,6 +424,31 @@ pub fn write_run_files(
         super::figures::write_estimate_figure(dir, &out.result.rows, &who, Some(&truth), stop)?;
     }
     Ok(())
+}
+
+/// Runs `scenario` into a new output folder for `target`, what
+/// `spw simulate` does: the run starts ([`Scenario::start`]: a scenario
+/// that cannot start is an error in the context "running the scenario",
+/// and nothing is written), then the folder is staged
+/// ([`StagedDir::new`]), and the run goes on while `timeseries.csv` is
+/// formatted and written on a second thread ([`crate::scenario::StartedRun::run_overlapped`],
+/// [`TimeseriesWriter`]); then the other files of [`write_run_files`].
+/// The files are byte for byte those of [`Scenario::run`] and
+/// [`write_run_files`]. The folder is returned uncommitted, for the caller
+/// to add to and commit; dropped, it is removed.
+pub fn run_to_folder(
+    scenario: &Scenario,
+    target: &Path,
+    figures: bool,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(StagedDir, RunOutput)> {
+    let run = scenario.start().context("running the scenario")?;
+    let dir = StagedDir::new(target)?;
+    let mut csv = TimeseriesWriter::create(&dir.path("timeseries.csv"))?;
+    let out = run.run_overlapped(progress, &mut csv);
+    csv.finish(&out.result)?;
+    write_files_but_timeseries(&dir.path(""), scenario, &out, figures)?;
+    Ok((dir, out))
 }
 
 fn fmt_opt(v: Option<f64>, scale: f64, unit: &str) -> String {

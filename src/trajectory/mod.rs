@@ -9,6 +9,7 @@ mod circle;
 mod config;
 mod csv;
 mod paper;
+mod prefetch;
 mod quintic;
 mod spline;
 
@@ -19,10 +20,11 @@ pub use config::{
     CircleConfig, CsvConfig, PaperConfig, QuinticConfig, TrajectoryConfig, WorkingModeConfig,
 };
 pub use paper::PaperTrajectory;
+pub use prefetch::Prefetched;
 pub use quintic::{Quintic, quintic_scaling};
 pub use spline::CubicSpline3;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::kinematics::{KinematicsData, WorkingMode, inverse_kinematics};
@@ -84,6 +86,18 @@ impl<T: JointTrajectory + ?Sized> JointTrajectory for Box<T> {
     }
 }
 
+impl<T: JointTrajectory + ?Sized> JointTrajectory for &T {
+    fn duration(&self) -> f64 {
+        (**self).duration()
+    }
+    fn joint_point(&self, t: f64) -> Result<JointPoint> {
+        (**self).joint_point(t)
+    }
+    fn task_position(&self, t: f64) -> Result<Vector3<f64>> {
+        (**self).task_position(t)
+    }
+}
+
 /// A task-space trajectory followed in joint space through the exact
 /// kinematics in one working mode.
 pub struct TaskSpace<T> {
@@ -117,6 +131,12 @@ impl<T: TaskTrajectory> JointTrajectory for TaskSpace<T> {
 
 /// The joint-space image of a task-space point (the paper's section IV):
 /// `q = IK(p)`, `qd = J^{-1} v`, `qdd = J^{-1} (a - dJ/dt qd)`.
+///
+/// The kinematics is computed once, at `(q, 0)`: `J` does not depend on the
+/// rates, so the bias `dJ/dt qd` is completed from it
+/// ([`bias_acceleration`]) instead of computing the configuration at `q`
+/// (three sines and cosines, the mirror centre, the singularity checks) a
+/// second time for `(q, qd)`. One LU factorisation of `J` serves both solves.
 pub fn task_to_joint(mech: &Mechanism, point: &TaskPoint, mode: WorkingMode) -> Result<JointPoint> {
     let q = inverse_kinematics(mech, &point.p, mode)?;
     let k0 = KinematicsData::compute(mech, &q, &Vector3::zeros())?;
@@ -124,11 +144,57 @@ pub fn task_to_joint(mech: &Mechanism, point: &TaskPoint, mode: WorkingMode) -> 
     let qd = lu
         .solve(&point.v)
         .ok_or_else(|| Error::Numerical("the Jacobian is singular".into()))?;
-    let k = KinematicsData::compute(mech, &q, &qd)?;
+    let jacobian_dot_qd = bias_acceleration(mech, &k0, &qd)?;
     let qdd = lu
-        .solve(&(point.a - k.jacobian_dot_qd))
+        .solve(&(point.a - jacobian_dot_qd))
         .ok_or_else(|| Error::Numerical("the Jacobian is singular".into()))?;
     Ok(JointPoint { q, qd, qdd })
+}
+
+/// `dJ/dt qd` at the configuration of `k0` (kinematics computed at any
+/// rates) for the rates `qd`: the value, and the errors, of
+/// `KinematicsData::compute(mech, &k0.q, qd)?.jacobian_dot_qd`, bit for bit
+/// (the same operations in the same order: `A^{-1} = adj(A) / det A` from
+/// the rows `p - S_i`, `h_i` of the differentiated loop equation, and the
+/// overflow check of the velocity products, `dJ_w/dt qd` included), without
+/// the position-level work that `q` alone decides (`tests/suite/trajectory.rs`
+/// holds the two to equality at random states).
+fn bias_acceleration(
+    mech: &Mechanism,
+    k0: &KinematicsData,
+    qd: &Vector3<f64>,
+) -> Result<Vector3<f64>> {
+    crate::error::ensure_finite("qd", qd.as_slice())?;
+    let (p, knees, tangents) = (&k0.p, &k0.knees, &k0.knee_tangents);
+    let rows = knees.map(|s| p - s);
+    let adj_a = Matrix3::from_columns(&[
+        rows[1].cross(&rows[2]),
+        rows[2].cross(&rows[0]),
+        rows[0].cross(&rows[1]),
+    ]);
+    let det_a = rows[0].dot(&adj_a.column(0));
+    let a_inv = adj_a * (1.0 / det_a);
+    let p_dot = k0.jacobian * qd;
+    let legs = mech.legs();
+    let pd2 = p_dot.norm_squared();
+    let h = Vector3::from_fn(|i, _| {
+        let w = qd[i];
+        let d2s = legs[i].base_joint - knees[i];
+        2.0 * w * p_dot.dot(&tangents[i]) + w * w * p.dot(&d2s) - pd2
+    });
+    let jacobian_dot_qd = a_inv * h;
+    let (n, p_norm) = (&k0.n, k0.p_norm);
+    let omega = k0.omega_jacobian * qd;
+    let p_norm_dot = n.dot(&p_dot);
+    let omega_jacobian_dot_qd =
+        (2.0 / p_norm) * n.cross(&jacobian_dot_qd) - (2.0 * p_norm_dot / p_norm) * omega;
+    if !(jacobian_dot_qd.iter().chain(omega_jacobian_dot_qd.iter())).all(|v| v.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "the joint rates qd = [{:e}, {:e}, {:e}] rad/s are too large: the velocity products overflow",
+            qd[0], qd[1], qd[2]
+        )));
+    }
+    Ok(jacobian_dot_qd)
 }
 
 /// Most rows [`sample_task_path`] returns (a million).

@@ -247,3 +247,144 @@ fn timeseries_csv_is_byte_for_byte_the_display_formatting() {
     let new = spw::report::run::timeseries_csv(&result);
     assert!(new == old, "the CSV bytes differ");
 }
+
+/// The scenarios of the overlapped-run tests: the default experiment, a run
+/// that diverges and stops early, an adaptive controller (the estimate's
+/// columns), a PID (no gain columns), noisy sensors (a seeded stream) and a
+/// continuous hold (the reference at every integrator stage).
+fn overlapped_cases() -> Vec<(&'static str, spw::scenario::Scenario)> {
+    let parse = |text: &str| {
+        spw::scenario::Scenario::from_toml_str(text, std::path::Path::new(".")).unwrap()
+    };
+    let adaptive = include_str!("../../scenarios/adaptive-payload.toml");
+    vec![
+        ("default", spw::scenario::Scenario::default()),
+        (
+            "diverging",
+            parse(
+                "[controller]\nkind = \"computed_torque\"\nkp = 1e9\nkd = 1e5\n[sim]\nduration = 1.0\n",
+            ),
+        ),
+        (
+            "adaptive",
+            parse(&format!("{adaptive}\n[sim]\nduration = 0.7\n")),
+        ),
+        (
+            "pid",
+            parse("[controller]\nkind = \"pid\"\n[sim]\nduration = 0.4\n"),
+        ),
+        (
+            "noisy",
+            parse("[sim]\nduration = 0.5\n[sim.sensors]\nangle_noise = 1e-5\nseed = 3\n"),
+        ),
+        (
+            "continuous",
+            parse(
+                "[controller]\nkind = \"computed_torque\"\n[sim]\nduration = 0.3\nhold = \"continuous\"\n",
+            ),
+        ),
+    ]
+}
+
+/// `spw simulate`'s path (`report::run::run_to_folder`: the loop on one
+/// thread, the reference computed ahead and `timeseries.csv` formatted and
+/// written on another) against `Scenario::run` and `write_run_files`: the
+/// same rows, outcome and metrics, and the same files byte for byte
+/// (`summary.json` but its wall-clock `run_time_s`).
+#[test]
+fn the_overlapped_run_writes_the_files_of_the_plain_one() {
+    use spw::report::run::{run_to_folder, write_run_files};
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("overlapped-run");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let without_time = |dir: &std::path::Path| {
+        let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        text.lines()
+            .filter(|l| !l.contains("run_time_s"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    for (name, scenario) in overlapped_cases() {
+        let plain = scenario.run(&mut |_| {}).unwrap();
+        let plain_dir = root.join(format!("{name}-plain"));
+        std::fs::create_dir_all(&plain_dir).unwrap();
+        write_run_files(&plain_dir, &scenario, &plain, false).unwrap();
+        let mut calls = Vec::new();
+        let (dir, out) =
+            run_to_folder(&scenario, &root.join(name), false, &mut |f| calls.push(f)).unwrap();
+        let written = dir.commit().unwrap();
+        assert_eq!(out.result.rows, plain.result.rows, "{name}");
+        assert_eq!(out.result.outcome, plain.result.outcome, "{name}");
+        assert_eq!(out.result.integrator_steps, plain.result.integrator_steps);
+        assert_eq!(out.controller, plain.controller);
+        let mut m = out.metrics.clone();
+        m.run_time_s = plain.metrics.run_time_s;
+        assert_eq!(m, plain.metrics, "{name}");
+        for file in ["timeseries.csv", "scenario.toml"] {
+            let (a, b) = (
+                std::fs::read(written.join(file)).unwrap(),
+                std::fs::read(plain_dir.join(file)).unwrap(),
+            );
+            assert!(a == b, "{name}: {file} differs");
+        }
+        assert_eq!(without_time(&written), without_time(&plain_dir), "{name}");
+        // The progress of `Scenario::run`: rising, ending at 1.
+        let mut plain_calls = Vec::new();
+        scenario.run(&mut |f| plain_calls.push(f)).unwrap();
+        assert_eq!(calls, plain_calls, "{name}");
+        if name == "diverging" {
+            assert!(matches!(
+                out.result.outcome,
+                spw::sim::Outcome::Stopped { .. }
+            ));
+        }
+    }
+}
+
+/// The streamed `timeseries.csv` in the cases the run itself does not reach:
+/// no row at all, chunks of any size, and an estimate that appears after the
+/// first row (the header decided by the first row is wrong, and the file is
+/// written again from the whole log).
+#[test]
+fn the_streamed_timeseries_is_the_whole_one_in_every_case() {
+    use spw::report::run::{TimeseriesWriter, timeseries_csv};
+    use spw::scenario::RowSink as _;
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("streamed-timeseries");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let adaptive = overlapped_cases().remove(2).1;
+    let full = adaptive.run(&mut |_| {}).unwrap().result;
+    let mut late = full.clone();
+    late.rows.iter_mut().take(5).for_each(|r| r.estimate = None);
+    let mut none = full.clone();
+    none.rows.truncate(0);
+    let mut without = full.clone();
+    without.rows.iter_mut().for_each(|r| r.estimate = None);
+    for (name, result) in [
+        ("full", &full),
+        ("late", &late),
+        ("none", &none),
+        ("without", &without),
+    ] {
+        for chunk in [1, 3, 128, 100_000] {
+            let path = dir.join(format!("{name}-{chunk}.csv"));
+            let mut w = TimeseriesWriter::create(&path).unwrap();
+            for rows in result.rows.chunks(chunk) {
+                w.rows(rows);
+            }
+            w.finish(result).unwrap();
+            let bytes = std::fs::read(&path).unwrap();
+            assert!(
+                bytes == timeseries_csv(result).into_bytes(),
+                "{name}, chunks of {chunk}"
+            );
+        }
+    }
+    assert!(
+        timeseries_csv(&late)
+            .lines()
+            .next()
+            .unwrap()
+            .contains("theta_")
+    );
+}

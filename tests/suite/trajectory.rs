@@ -997,3 +997,121 @@ fn check_finds_a_singularity_crossed_between_two_samples() {
         .to_string();
     assert!(e.contains("cond J") && e.contains("exceeds 100"), "{e}");
 }
+
+// ---------------------------------------------------------------------------
+// The joint image's single kinematics evaluation, and the prefetched reference
+
+/// `task_to_joint` as it was: the kinematics computed twice, at `(q, 0)` for
+/// `J` and at `(q, qd)` for `dJ/dt qd`.
+fn task_to_joint_twice(
+    mech: &Mechanism,
+    point: &TaskPoint,
+) -> spw::Result<spw::trajectory::JointPoint> {
+    use spw::kinematics::KinematicsData;
+    let q = inverse_kinematics(mech, &point.p, KNEE_OUT)?;
+    let k0 = KinematicsData::compute(mech, &q, &Vector3::zeros())?;
+    let lu = k0.jacobian.lu();
+    let qd = lu.solve(&point.v).unwrap();
+    let k = KinematicsData::compute(mech, &q, &qd)?;
+    let qdd = lu.solve(&(point.a - k.jacobian_dot_qd)).unwrap();
+    Ok(spw::trajectory::JointPoint { q, qd, qdd })
+}
+
+#[test]
+fn the_joint_image_is_bit_for_bit_that_of_two_kinematics_evaluations() {
+    use rand::{Rng, SeedableRng};
+    use spw::trajectory::task_to_joint;
+    let mech = Mechanism::default();
+    let path = PaperTrajectory::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(16);
+    let mut compared = 0;
+    for _ in 0..20_000 {
+        let base = path.task_point(rng.random_range(0.0..5.0));
+        let jitter = Vector3::from_fn(|_, _| rng.random_range(-0.01..0.01));
+        // Rates and accelerations from gentle to far beyond any run's.
+        let scale = 10f64.powi(rng.random_range(-3..4));
+        let point = TaskPoint {
+            p: base.p + jitter,
+            v: Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * scale,
+            a: Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * scale * scale,
+        };
+        let (new, old) = (
+            task_to_joint(&mech, &point, KNEE_OUT),
+            task_to_joint_twice(&mech, &point),
+        );
+        match (&new, &old) {
+            (Ok(a), Ok(b)) => {
+                let bits = |p: &spw::trajectory::JointPoint| {
+                    [p.q, p.qd, p.qdd].map(|v| v.map(f64::to_bits))
+                };
+                assert_eq!(bits(a), bits(b), "at {point:?}");
+                compared += 1;
+            }
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            _ => panic!("at {point:?}: {new:?} against {old:?}"),
+        }
+    }
+    assert!(compared > 15_000, "only {compared} reachable points");
+    // Rates whose products overflow: the same error.
+    let mut point = path.task_point(1.0);
+    point.v = Vector3::new(1e160, -1e160, 1e160);
+    let (a, b) = (
+        task_to_joint(&mech, &point, KNEE_OUT).unwrap_err(),
+        task_to_joint_twice(&mech, &point).unwrap_err(),
+    );
+    assert!(a.to_string().contains("velocity products overflow"), "{a}");
+    assert_eq!(a.to_string(), b.to_string());
+}
+
+#[test]
+fn a_prefetched_reference_gives_the_values_of_its_reference() {
+    use spw::trajectory::Prefetched;
+    let mech = Mechanism::default();
+    let inner = TaskSpace::new(mech, PaperTrajectory::default(), KNEE_OUT);
+    let period = 1e-3;
+    let pre = Prefetched::new(&inner, period, 5001);
+    // Before the table is filled, and after: the same values, everywhere.
+    let times: Vec<f64> = (0..5001)
+        .map(|k| k as f64 * period)
+        .chain([0.0005, 1.2345, 4.9999, -0.0, 5.0 + 1e-12])
+        .collect();
+    let values = |r: &dyn JointTrajectory| -> Vec<_> {
+        times
+            .iter()
+            .map(|&t| (r.joint_point(t).unwrap(), r.task_position(t).unwrap()))
+            .collect()
+    };
+    let direct = values(&inner);
+    assert_eq!(values(&pre), direct);
+    assert_eq!(pre.fill(), 5001);
+    assert_eq!(values(&pre), direct);
+    assert_eq!(pre.duration(), inner.duration());
+    // Stopped, it fills nothing more.
+    let stopped = Prefetched::new(&inner, period, 5001);
+    stopped.stop();
+    assert_eq!(stopped.fill(), 0);
+    // It stops at the first instant where its reference fails, and the
+    // reader then gets the reference's own error.
+    let far = Prefetched::new(
+        TaskSpace::new(
+            Mechanism::default(),
+            Quintic::new(
+                Vector3::new(0.0, 0.0, 0.08),
+                Vector3::new(0.0, 0.0, 0.5),
+                1.0,
+                0.0,
+            )
+            .unwrap(),
+            KNEE_OUT,
+        ),
+        0.01,
+        101,
+    );
+    let filled = far.fill();
+    assert!(filled > 0 && filled < 101, "{filled}");
+    let t = filled as f64 * 0.01;
+    assert_eq!(
+        far.joint_point(t).unwrap_err().to_string(),
+        far.inner().joint_point(t).unwrap_err().to_string()
+    );
+}
