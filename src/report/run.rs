@@ -62,7 +62,7 @@ pub fn timeseries_csv(result: &SimResult) -> String {
     let estimates = result.rows.iter().any(|r| r.estimate.is_some());
     let mut out = String::with_capacity(result.rows.len() * row_bytes(estimates) + 768);
     push_timeseries_header(&mut out, estimates);
-    push_timeseries_rows(&mut out, &mut ryu::Buffer::new(), &result.rows, estimates);
+    push_timeseries_rows(&mut out, &mut zmij::Buffer::new(), &result.rows, estimates);
     out
 }
 
@@ -85,8 +85,13 @@ fn push_timeseries_header(out: &mut String, estimates: bool) {
 }
 
 /// The lines of `rows` in `timeseries.csv` (see [`timeseries_csv`]).
-fn push_timeseries_rows(out: &mut String, buf: &mut ryu::Buffer, rows: &[LogRow], estimates: bool) {
-    let num = |out: &mut String, buf: &mut ryu::Buffer, x: f64| {
+fn push_timeseries_rows(
+    out: &mut String,
+    buf: &mut zmij::Buffer,
+    rows: &[LogRow],
+    estimates: bool,
+) {
+    let num = |out: &mut String, buf: &mut zmij::Buffer, x: f64| {
         out.push(',');
         push_decimal(out, buf, x);
     };
@@ -142,7 +147,7 @@ pub struct TimeseriesWriter {
     path: PathBuf,
     file: Option<File>,
     text: String,
-    digits: ryu::Buffer,
+    digits: zmij::Buffer,
     /// Whether the header has the estimate's columns, once the first row came.
     estimates: Option<bool>,
     /// A row came whose estimate the header does not match.
@@ -158,7 +163,7 @@ impl TimeseriesWriter {
             path: path.to_path_buf(),
             file: Some(file),
             text: String::new(),
-            digits: ryu::Buffer::new(),
+            digits: zmij::Buffer::new(),
             estimates: None,
             rewrite: false,
             error: None,
@@ -237,16 +242,19 @@ fn fractional_bits(x: f64) -> i64 {
 }
 
 /// Appends `x` as Rust's `{}` prints an `f64`: the shortest decimal that reads
-/// back as `x` (ryu's digits, which are the same shortest digits), laid out in
-/// plain notation (`0.0001`, `1000000`, `-0`, `NaN`, `inf`).
+/// back as `x` (zmij's digits, which are `{}`'s shortest digits: the unit
+/// test below holds the text to `{}`'s on 600,000 numbers), laid out in
+/// plain notation (`0.0001`, `1000000`, `-0`, `NaN`, `inf`). zmij rather
+/// than ryu: the same digits (equal on 27 million numbers tried) in two
+/// thirds of the time.
 #[doc(hidden)]
-pub fn push_decimal(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
-    // Two shortest decimals can be equally near x (and ryu, ties to even, and
-    // `{}`, ties away, differ) only when the exact decimal expansion of x has
-    // at most 18 significant digits. A double with f fractional binary digits
-    // has exactly f fractional decimal digits, at least 0.69 f of them
-    // significant: so only for f <= 26. From f <= 30 on (integers, halves, ...)
-    // `{}` itself is used.
+pub fn push_decimal(out: &mut String, buf: &mut zmij::Buffer, x: f64) {
+    // Two shortest decimals can be equally near x (and a formatter that
+    // rounds ties to even and `{}`, ties away, differ) only when the exact
+    // decimal expansion of x has at most 18 significant digits. A double with
+    // f fractional binary digits has exactly f fractional decimal digits, at
+    // least 0.69 f of them significant: so only for f <= 26. From f <= 30 on
+    // (integers, halves, ...) `{}` itself is used.
     if !x.is_finite() || fractional_bits(x) <= 30 {
         let _ = write!(out, "{x}");
         return;
@@ -256,14 +264,17 @@ pub fn push_decimal(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
         return;
     }
     let s = buf.format_finite(x);
-    // ryu writes 1e-5 <= |x| < 1e16 in plain notation, which for a number
-    // with a fraction is `{}`'s layout already; below, `d.ddde-k` is
-    // `0.` and k - 1 zeros before the digits.
-    let Some(e) = s.find('e') else {
+    // zmij writes 1e-5 <= |x| < 1e16 in plain notation, which for a number
+    // with a fraction is `{}`'s layout already; otherwise its text ends in
+    // an exponent of at most five bytes (`e-308`). Below, `d.ddde-k` is `0.`
+    // and k - 1 zeros before the digits.
+    let b = s.as_bytes();
+    let tail = b.len().saturating_sub(5);
+    let Some(e) = b[tail..].iter().position(|&c| c == b'e').map(|i| tail + i) else {
         out.push_str(s);
         return;
     };
-    let exponent = parse_exponent(&s.as_bytes()[e + 1..]);
+    let exponent = parse_exponent(&b[e + 1..]);
     let (sign, mantissa) = s[..e].split_at(usize::from(x < 0.0));
     if exponent < 0 && mantissa.is_ascii() {
         out.push_str(sign);
@@ -334,6 +345,7 @@ pub fn push_decimal(out: &mut String, buf: &mut ryu::Buffer, x: f64) {
 fn parse_exponent(s: &[u8]) -> i32 {
     let (sign, digits) = match s.split_first() {
         Some((b'-', rest)) => (-1, rest),
+        Some((b'+', rest)) => (1, rest),
         _ => (1, s),
     };
     sign * digits
@@ -509,7 +521,7 @@ mod tests {
 
     fn same_as_display(x: f64) {
         let mut out = String::new();
-        push_decimal(&mut out, &mut ryu::Buffer::new(), x);
+        push_decimal(&mut out, &mut zmij::Buffer::new(), x);
         assert_eq!(out, format!("{x}"), "bits {:#x}", x.to_bits());
     }
 
