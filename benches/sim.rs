@@ -1,8 +1,10 @@
 //! The closed loop and its parts: the default experiment end to end (5 s of
 //! the paper's path on the full plant, the fuzzy computed-torque PD at 1 kHz,
 //! RK4 at 1 ms: 5,000 plant steps, no files written), the same at the former
-//! default RK4 step of 0.1 ms, one control period of the plant alone, and
-//! `timeseries.csv` of the default run.
+//! default RK4 step of 0.1 ms, one control period of the plant alone,
+//! `timeseries.csv` of the default run, and the default experiment as
+//! `spw simulate --no-figures` runs it (the loop on one thread, the reference
+//! and `timeseries.csv` on another, the files written).
 
 use std::hint::black_box;
 
@@ -53,4 +55,20 @@ fn plant_control_period(b: divan::Bencher) {
 fn timeseries_csv_default(b: divan::Bencher) {
     let result = Scenario::default().run(&mut |_| {}).unwrap().result;
     b.bench(|| spw::report::run::timeseries_csv(&result).len());
+}
+
+/// The default experiment as `spw simulate --no-figures` runs it
+/// (`report::run::run_to_folder`: the reference and `timeseries.csv` on a
+/// second thread while the loop runs, every file written and committed).
+#[divan::bench(sample_count = 20, sample_size = 1)]
+fn default_experiment_to_folder(b: divan::Bencher) {
+    let scenario = Scenario::default();
+    let target = std::env::temp_dir().join(format!("spw-bench-sim-{}", std::process::id()));
+    b.bench(|| {
+        let (dir, out) =
+            spw::report::run::run_to_folder(&scenario, &target, false, &mut |_| {}).unwrap();
+        dir.commit().unwrap();
+        out.metrics.rms_task_error
+    });
+    let _ = std::fs::remove_dir_all(&target);
 }

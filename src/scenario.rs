@@ -516,8 +516,9 @@ impl Scenario {
                 )));
             }
         }
-        let mut table: Table =
+        let defaults: Table =
             toml::from_str(PAPER_SCENARIO).expect("the embedded paper scenario parses");
+        let mut table = defaults.clone();
         if let (Some(name), false) = (fallback_name, user.contains_key("name")) {
             table.insert("name".into(), Value::String(name.to_string()));
         }
@@ -541,8 +542,6 @@ impl Scenario {
         if let Some(Value::Table(c)) = user.get("controller") {
             crate::control::config::check_renamed_keys(c, "controller")?;
         }
-        let defaults: Table =
-            toml::from_str(PAPER_SCENARIO).expect("the embedded paper scenario parses");
         let mechanism: MechanismConfig = section(&table, "mechanism", "mechanism")?;
         let (plant_overrides, plant_extra) =
             mechanism_overrides(&table, "plant", &["friction", "disturbance"])?;

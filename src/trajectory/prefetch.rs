@@ -26,9 +26,22 @@ use crate::error::Result;
 pub struct Prefetched<R> {
     inner: R,
     period: f64,
-    table: Box<[OnceLock<(JointPoint, Vector3<f64>)>]>,
+    instants: usize,
+    /// The table in blocks of [`BLOCK`] entries, each allocated and filled by
+    /// [`fill`](Self::fill) and published whole: the thread that fills pays
+    /// for the memory (its page faults), the reader only for a table of
+    /// pointers.
+    blocks: Box<[OnceLock<Box<[Entry]>>]>,
     stop: AtomicBool,
 }
+
+/// One entry: the joint point and the platform-centre reference.
+type Entry = (JointPoint, Vector3<f64>);
+
+/// Entries per block of the table: the first block is ready after about 64
+/// reference points (a fraction of a millisecond), the loop computes the
+/// few it needs before that itself.
+const BLOCK: usize = 64;
 
 impl<R: JointTrajectory> Prefetched<R> {
     /// `inner` with an empty table of `instants` entries `period` s apart.
@@ -36,7 +49,10 @@ impl<R: JointTrajectory> Prefetched<R> {
         Prefetched {
             inner,
             period,
-            table: (0..instants).map(|_| OnceLock::new()).collect(),
+            instants,
+            blocks: (0..instants.div_ceil(BLOCK))
+                .map(|_| OnceLock::new())
+                .collect(),
             stop: AtomicBool::new(false),
         }
     }
@@ -45,20 +61,28 @@ impl<R: JointTrajectory> Prefetched<R> {
     /// last, an instant where the reference fails, or [`stop`](Self::stop).
     /// Returns the number of entries it filled.
     pub fn fill(&self) -> usize {
-        for (k, slot) in self.table.iter().enumerate() {
+        for (b, slot) in self.blocks.iter().enumerate() {
             if self.stop.load(Ordering::Relaxed) {
-                return k;
+                return b * BLOCK;
             }
-            let t = k as f64 * self.period;
-            match (self.inner.joint_point(t), self.inner.task_position(t)) {
-                (Ok(point), Ok(p)) => {
-                    // The reader may have filled nothing: it only reads.
-                    let _ = slot.set((point, p));
+            let start = b * BLOCK;
+            let end = (start + BLOCK).min(self.instants);
+            let mut block = Vec::with_capacity(end - start);
+            for k in start..end {
+                let t = k as f64 * self.period;
+                match (self.inner.joint_point(t), self.inner.task_position(t)) {
+                    (Ok(point), Ok(p)) => block.push((point, p)),
+                    _ => break,
                 }
-                _ => return k,
+            }
+            let filled = start + block.len();
+            // Only this method sets a block, once.
+            let _ = slot.set(block.into_boxed_slice());
+            if filled < end {
+                return filled;
             }
         }
-        self.table.len()
+        self.instants
     }
 
     /// Asks [`fill`](Self::fill) to return (the run is over).
@@ -73,16 +97,14 @@ impl<R: JointTrajectory> Prefetched<R> {
 
     /// The table's entry for `t`, if `t` is a sampling instant and its entry is ready.
     #[inline]
-    fn ready(&self, t: f64) -> Option<&(JointPoint, Vector3<f64>)> {
-        let k = (t / self.period).round();
-        if !(k >= 0.0 && k < self.table.len() as f64) {
+    fn ready(&self, t: f64) -> Option<&Entry> {
+        // The nearest instant (a saturating cast: a negative or NaN time
+        // gives 0, which the exact comparison then refuses).
+        let k = (t / self.period + 0.5) as usize;
+        if k >= self.instants || (k as f64 * self.period).to_bits() != t.to_bits() {
             return None;
         }
-        let k = k as usize;
-        if (k as f64 * self.period).to_bits() != t.to_bits() {
-            return None;
-        }
-        self.table[k].get()
+        self.blocks[k / BLOCK].get()?.get(k % BLOCK)
     }
 }
 
