@@ -97,9 +97,22 @@ fn push_timeseries_rows(
     };
     for r in rows {
         push_decimal(out, buf, r.t);
+        // Where this row's text of q_i and dq_i is: a measurement without
+        // noise is bit for bit the state (the default sensors), and the
+        // same number has the same text, copied rather than formatted again.
+        let mut state_text = [(0, 0); 6];
         for i in 0..3 {
-            for v in [r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]] {
+            for (j, v) in [r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]]
+                .into_iter()
+                .enumerate()
+            {
+                let start = out.len() + 1;
                 num(out, buf, v);
+                match j {
+                    1 => state_text[2 * i] = (start, out.len()),
+                    3 => state_text[2 * i + 1] = (start, out.len()),
+                    _ => {}
+                }
             }
             // A controller without PD gains leaves their columns empty.
             match &r.gains {
@@ -122,8 +135,18 @@ fn push_timeseries_rows(
             num(out, buf, v);
         }
         for i in 0..3 {
-            num(out, buf, r.q_measured[i]);
-            num(out, buf, r.qd_measured[i]);
+            for (k, measured, state) in [
+                (2 * i, r.q_measured[i], r.q[i]),
+                (2 * i + 1, r.qd_measured[i], r.qd[i]),
+            ] {
+                if measured.to_bits() == state.to_bits() {
+                    out.push(',');
+                    let (start, end) = state_text[k];
+                    out.extend_from_within(start..end);
+                } else {
+                    num(out, buf, measured);
+                }
+            }
         }
         out.push_str(if r.saturated { ",1" } else { ",0" });
         if estimates {
@@ -246,28 +269,49 @@ fn fractional_bits(x: f64) -> i64 {
 /// test below holds the text to `{}`'s on 600,000 numbers), laid out in
 /// plain notation (`0.0001`, `1000000`, `-0`, `NaN`, `inf`). zmij rather
 /// than ryu: the same digits (equal on 27 million numbers tried) in two
-/// thirds of the time.
+/// thirds of the time. Inlined where it is called: the common case (a
+/// number zmij writes as `{}` does) is a few instructions around zmij's;
+/// the rest is out of line.
 #[doc(hidden)]
+#[inline]
 pub fn push_decimal(out: &mut String, buf: &mut zmij::Buffer, x: f64) {
     // Two shortest decimals can be equally near x (and a formatter that
     // rounds ties to even and `{}`, ties away, differ) only when the exact
     // decimal expansion of x has at most 18 significant digits. A double with
     // f fractional binary digits has exactly f fractional decimal digits, at
     // least 0.69 f of them significant: so only for f <= 26. From f <= 30 on
-    // (integers, halves, ...) `{}` itself is used.
-    if !x.is_finite() || fractional_bits(x) <= 30 {
-        let _ = write!(out, "{x}");
-        return;
-    }
-    if x == 0.0 {
-        out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+    // (integers, halves, ..., and zero, `0` or `-0`) `{}` itself is used.
+    if !x.is_finite() || x == 0.0 || fractional_bits(x) <= 30 {
+        push_display(out, x);
         return;
     }
     let s = buf.format_finite(x);
     // zmij writes 1e-5 <= |x| < 1e16 in plain notation, which for a number
     // with a fraction is `{}`'s layout already; otherwise its text ends in
-    // an exponent of at most five bytes (`e-308`). Below, `d.ddde-k` is `0.`
-    // and k - 1 zeros before the digits.
+    // an exponent of three to five bytes (`e-5`, `e+16`, `e-308`).
+    let b = s.as_bytes();
+    let n = b.len();
+    let e_at = |back: usize| n >= back && b[n - back] == b'e';
+    if e_at(3) || e_at(4) || e_at(5) {
+        push_exponent_form(out, s, x);
+    } else {
+        out.push_str(s);
+    }
+}
+
+/// `{}` itself, for the numbers [`push_decimal`] leaves to it.
+#[cold]
+#[inline(never)]
+fn push_display(out: &mut String, x: f64) {
+    let _ = write!(out, "{x}");
+}
+
+/// zmij's text `s` of `x` in exponent form, laid out as `{}` does: below,
+/// `d.ddde-k` is `0.` and k - 1 zeros before the digits; above, the digits
+/// and zeros up to the point.
+#[cold]
+#[inline(never)]
+fn push_exponent_form(out: &mut String, s: &str, x: f64) {
     let b = s.as_bytes();
     let tail = b.len().saturating_sub(5);
     let Some(e) = b[tail..].iter().position(|&c| c == b'e').map(|i| tail + i) else {

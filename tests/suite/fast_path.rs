@@ -388,3 +388,102 @@ fn the_streamed_timeseries_is_the_whole_one_in_every_case() {
             .contains("theta_")
     );
 }
+
+/// `timeseries.csv` as the `write!` formatting gives it (Rust's `{}`), the
+/// estimate's columns included: what `timeseries_csv` is held to.
+fn timeseries_csv_by_display(result: &spw::sim::SimResult) -> String {
+    use std::fmt::Write as _;
+    let estimates = result.rows.iter().any(|r| r.estimate.is_some());
+    let mut text = spw::report::run::timeseries_header();
+    if estimates {
+        spw::report::run::estimate_columns().for_each(|c| text.push_str(&format!(",{c}")));
+    }
+    text.push('\n');
+    for r in &result.rows {
+        let _ = write!(text, "{}", r.t);
+        for i in 0..3 {
+            let _ = write!(
+                text,
+                ",{},{},{},{},{}",
+                r.q_ref[i], r.q[i], r.qd_ref[i], r.qd[i], r.tau[i]
+            );
+            match &r.gains {
+                Some(g) => {
+                    let _ = write!(text, ",{},{}", g.kp[i], g.kd[i]);
+                }
+                None => text.push_str(",,"),
+            }
+        }
+        let _ = write!(
+            text,
+            ",{},{},{},{},{},{},{}",
+            r.p_ref.x, r.p_ref.y, r.p_ref.z, r.p.x, r.p.y, r.p.z, r.task_error
+        );
+        for i in 0..3 {
+            let _ = write!(text, ",{},{}", r.q_measured[i], r.qd_measured[i]);
+        }
+        let _ = write!(text, ",{}", r.saturated as u8);
+        match (&r.estimate, estimates) {
+            (Some(theta), _) => theta.iter().for_each(|v| {
+                let _ = write!(text, ",{v}");
+            }),
+            (None, true) => {
+                (0..spw::dynamics::regressor::N_PARAMETERS).for_each(|_| text.push(','))
+            }
+            (None, false) => {}
+        }
+        text.push('\n');
+    }
+    text
+}
+
+/// `timeseries.csv` where the measurements are not the state (the text of a
+/// measurement equal to the state is copied from the state's columns, else
+/// formatted), without gains and with an estimate: byte for byte `{}`.
+#[test]
+fn timeseries_csv_of_measured_states_is_the_display_formatting() {
+    let parse = |text: &str| {
+        spw::scenario::Scenario::from_toml_str(text, std::path::Path::new(".")).unwrap()
+    };
+    let adaptive = include_str!("../../scenarios/adaptive-payload.toml");
+    for (name, scenario) in [
+        // Noisy angles, true rates: half the measured columns copied.
+        (
+            "angle noise",
+            parse("[sim]\nduration = 0.5\n[sim.sensors]\nangle_noise = 1e-5\nseed = 7\n"),
+        ),
+        // Quantized angles, differenced rates: none copied.
+        (
+            "encoder",
+            parse(
+                "[sim]\nduration = 0.5\n[sim.sensors]\nencoder_counts = 4096\nvelocity = \"difference\"\n",
+            ),
+        ),
+        (
+            "pid",
+            parse("[controller]\nkind = \"pid\"\n[sim]\nduration = 0.4\n"),
+        ),
+        (
+            "adaptive",
+            parse(&format!("{adaptive}\n[sim]\nduration = 0.3\n")),
+        ),
+    ] {
+        let result = scenario.run(&mut |_| {}).unwrap().result;
+        assert!(result.rows.len() > 300, "{name}");
+        let copied = result
+            .rows
+            .iter()
+            .filter(|r| r.q_measured[0].to_bits() == r.q[0].to_bits())
+            .count();
+        let expected_copied = match name {
+            "angle noise" | "encoder" => 0..=5,
+            _ => result.rows.len()..=result.rows.len(),
+        };
+        assert!(expected_copied.contains(&copied), "{name}: {copied}");
+        let csv = spw::report::run::timeseries_csv(&result);
+        assert!(
+            csv == timeseries_csv_by_display(&result),
+            "{name}: the CSV bytes differ"
+        );
+    }
+}
