@@ -160,11 +160,15 @@ pub trait RowSink: Send {
     fn rows(&mut self, chunk: &[LogRow]);
 }
 
+/// The reference of a [`StartedRun`]: shared by the loop, which reads it,
+/// and the thread that fills its table.
+type SharedReference = Arc<Prefetched<Box<dyn JointTrajectory>>>;
+
 /// A run whose scenario has passed every check that comes before the first
 /// step ([`Scenario::start`]).
 pub struct StartedRun {
-    sim: Simulation<Box<Plant>, Box<dyn Controller>, Arc<Prefetched<Box<dyn JointTrajectory>>>>,
-    reference: Arc<Prefetched<Box<dyn JointTrajectory>>>,
+    sim: Simulation<Box<Plant>, Box<dyn Controller>, SharedReference>,
+    reference: SharedReference,
     settling_band: f64,
 }
 
