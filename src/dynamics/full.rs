@@ -3,7 +3,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::body::Accumulator;
 use super::{Dynamics, DynamicsTerms};
 use crate::error::{Error, Result, ensure_finite};
-use crate::kinematics::{KinematicsData, Motion};
+use crate::kinematics::{KinematicsData, Motion, all_finite};
 use crate::mechanism::Mechanism;
 
 /// The full rigid-body model (docs/model.md section 4), the virtual prototype:
@@ -162,7 +162,60 @@ impl FullModel {
         qd: &Vector3<f64>,
         tau: &Vector3<f64>,
     ) -> Result<Vector3<f64>> {
-        let motion = Motion::compute(&self.mech, q, qd)?;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor has AVX (detected just above), the only
+            // feature `acceleration_avx` enables.
+            return unsafe { self.acceleration_avx(q, qd, tau) };
+        }
+        self.acceleration_portable(q, qd, tau)
+    }
+
+    /// [`FullModel::acceleration`] compiled with AVX's three-operand
+    /// instructions: the same operations in the same order (Rust never fuses
+    /// a multiply and an add), so the same bits, in fewer instructions.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[doc(hidden)]
+    pub fn acceleration_avx(
+        &self,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> Result<Vector3<f64>> {
+        self.acceleration_portable(q, qd, tau)
+    }
+
+    /// [`FullModel::acceleration`] for any processor.
+    #[inline(always)]
+    #[doc(hidden)]
+    pub fn acceleration_portable(
+        &self,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> Result<Vector3<f64>> {
+        match Motion::unless_refused(&self.mech, q, qd) {
+            Some(motion) => {
+                let t = self.regrouped(&motion);
+                solve_spd(&t.mass_matrix, &(tau - t.velocity_product - t.gravity))
+            }
+            None => self.refused(q, qd, tau),
+        }
+    }
+
+    /// [`FullModel::acceleration`] where the kinematics refuses the state:
+    /// the error of [`Motion::compute`]. Out of line, so that the stage's
+    /// motion stays in registers.
+    #[cold]
+    #[inline(never)]
+    fn refused(
+        &self,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        tau: &Vector3<f64>,
+    ) -> Result<Vector3<f64>> {
+        let motion = Motion::compute_checked(&self.mech, q, qd)?;
         let t = self.motion_terms(&motion);
         solve_spd(&t.mass_matrix, &(tau - t.velocity_product - t.gravity))
     }
@@ -189,86 +242,153 @@ impl FullModel {
     /// The gravity terms have the lumped model's form (eq. 9, 14) with the
     /// full model's weights: `(m_a + m_s) g / 2 dS_i/dalpha_i . z` per joint and
     /// `(m_m + 3 m_s / 2) g J^T z`, the platform ends' lever arms summing to zero.
+    #[inline]
     pub fn motion_terms(&self, k: &Motion) -> DynamicsTerms {
+        self.regrouped(k)
+    }
+
+    /// [`FullModel::motion_terms`], inlined into [`FullModel::acceleration`].
+    #[inline(always)]
+    fn regrouped(&self, k: &Motion) -> DynamicsTerms {
         let c = &self.grouped;
         let legs = self.mech.legs();
         let jac = &k.jacobian;
+        let cols = [
+            jac.column(0).into_owned(),
+            jac.column(1).into_owned(),
+            jac.column(2).into_owned(),
+        ];
         let n = &k.n;
         let two_over_p = 2.0 / k.p_norm;
-        // P = [n]x J, and the symmetric products by their six entries.
-        let pm = Matrix3::from_columns(&[
-            n.cross(&jac.column(0)),
-            n.cross(&jac.column(1)),
-            n.cross(&jac.column(2)),
-        ]);
+        // P = [n]x J, column by column. (Not P^T P = J^T J - (J^T n) (J^T n)^T,
+        // fewer operations but a difference that loses the digits of P^T P
+        // where dp/dt runs along n, at small |p|, where P^T P weighs most.)
+        let pm = cols.map(|col| n.cross(&col));
         let lin = c.mass;
         let rot = c.transverse * two_over_p * two_over_p;
         let ax = (c.axial - c.transverse) * two_over_p * two_over_p;
-        let mut m = Matrix3::zeros();
-        for i in 0..3 {
-            for j in i..3 {
-                let v = lin * jac.column(i).dot(&jac.column(j))
-                    + rot * pm.column(i).dot(&pm.column(j))
-                    + ax * pm[(2, i)] * pm[(2, j)];
-                m[(i, j)] = v;
-                m[(j, i)] = v;
-            }
-        }
+        let entry = |i: usize, j: usize| {
+            lin * cols[i].dot(&cols[j]) + rot * pm[i].dot(&pm[j]) + ax * pm[i].z * pm[j].z
+        };
+        // Summed here, so that P is dead before the legs' loop (fewer values
+        // live at once, fewer stored and reloaded).
+        let rigid = [
+            entry(0, 0),
+            entry(1, 0),
+            entry(2, 0),
+            entry(1, 1),
+            entry(2, 1),
+            entry(2, 2),
+        ];
 
         // The platform axis z_D = R_D z = 2 n_z n - z, and the group's inertia
-        // I = I_t 1 + (I_a - I_t) z_D z_D^T in world axes.
+        // I = I_t 1 + (I_a - I_t) z_D z_D^T in world axes. Its moment
+        // I alpha0 + omega x I omega enters c as (2/|p|) J^T (moment x n), and
+        // with omega x omega = 0, z_D x n = (n_y, -n_x, 0), omega . n = 0 and
+        // z_D . n = n_z (exact for the unit n; to rounding here, a relative
+        // eps of the terms):
+        // moment x n = I_t alpha0 x n
+        //   + (I_a - I_t) ((z_D . alpha0) (n_y, -n_x, 0) - n_z (z_D . omega) omega),
+        // two dot products and one cross product instead of two inertia
+        // products and two cross products.
         let z_d = Vector3::new(2.0 * n.z * n.x, 2.0 * n.z * n.y, 2.0 * n.z * n.z - 1.0);
-        let inertia =
-            |x: &Vector3<f64>| c.transverse * x + ((c.axial - c.transverse) * z_d.dot(x)) * z_d;
         let omega = &k.omega;
         let alpha0 = &k.omega_jacobian_dot_qd;
         let a0 = &k.jacobian_dot_qd;
-        let moment = inertia(alpha0) + omega.cross(&inertia(omega));
+        let axial = c.axial - c.transverse;
+        let moment_x_n = c.transverse * alpha0.cross(n)
+            + axial
+                * (z_d.dot(alpha0) * Vector3::new(n.y, -n.x, 0.0) - (n.z * z_d.dot(omega)) * omega);
         // Everything of c that J^T multiplies: m a0 + (2/|p|) moment x n, and
         // the delta products' knee accelerations below.
-        let mut y = lin * a0 + two_over_p * moment.cross(n);
+        let mut y = lin * a0 + two_over_p * moment_x_n;
+        // A platform point at o from O_D accelerates (at qdd = 0) as
+        // a0 + alpha0 x o + omega x (omega x o) = a0 + K o, with
+        // K = [alpha0]x + omega omega^T - |omega|^2 I.
+        let w2 = omega.norm_squared();
+        let k_mat = Matrix3::new(
+            omega.x * omega.x - w2,
+            omega.x * omega.y - alpha0.z,
+            omega.x * omega.z + alpha0.y,
+            omega.y * omega.x + alpha0.z,
+            omega.y * omega.y - w2,
+            omega.y * omega.z - alpha0.x,
+            omega.z * omega.x - alpha0.y,
+            omega.z * omega.y + alpha0.x,
+            omega.z * omega.z - w2,
+        );
+        let mut r = [[0.0; 3]; 3];
         let mut vp = Vector3::zeros();
         for (i, leg) in legs.iter().enumerate() {
             let t = &k.knee_tangents[i];
-            // o_i = D_i - p = (I - 2 n n^T) B_i, the platform end about O_D.
-            let o = leg.base_joint - (2.0 * n.dot(&leg.base_joint)) * n;
+            let b = &leg.base_joint;
+            // o_i = D_i - p = (I - 2 n n^T) B_i, the platform end about O_D;
+            // o_i . n = -n . B_i, so (o_i x x) x n = -(n . B_i) x - (x . n) o_i.
+            // B_i lies in the base plane (B_z = 0).
+            let nb = n.x * b.x + n.y * b.y;
+            let o = Vector3::new(b.x - 2.0 * nb * n.x, b.y - 2.0 * nb * n.y, -2.0 * nb * n.z);
+            let keep = 1.0 - two_over_p * nb;
             // r_i = J_D^T t_i = J^T (t_i + (2/|p|) (o_i x t_i) x n).
-            let r_i = jac.tr_mul(&(t + two_over_p * o.cross(t).cross(n)));
-            for j in 0..3 {
-                m[(i, j)] += c.delta * r_i[j];
-                m[(j, i)] += c.delta * r_i[j];
-            }
-            m[(i, i)] += c.axis;
+            let x = keep * t - (two_over_p * t.dot(n)) * o;
+            r[i] = cols.map(|col| col.dot(&x));
             // delta J_S^T a_D: the platform end's acceleration along t_i.
-            let a_d = a0 + alpha0.cross(&o) + omega.cross(&omega.cross(&o));
-            vp[i] += c.delta * t.dot(&a_d);
+            vp[i] = c.delta * t.dot(&(a0 + k_mat * o));
             // delta J_D^T a_S, with a_S = -w^2 (S_i - B_i).
-            let w = k.qd[i];
-            let d = k.knees[i] - leg.base_joint;
-            y -= (c.delta * w * w) * (d + two_over_p * o.cross(&d).cross(n));
+            let qd = k.qd[i];
+            let knee = &k.knees[i];
+            let d = Vector3::new(knee.x - b.x, knee.y - b.y, knee.z);
+            y -= (c.delta * qd * qd) * (keep * d - (two_over_p * d.dot(n)) * o);
         }
-        vp += jac.tr_mul(&y);
+        // The rank-two updates delta (e_i r_i^T + r_i e_i^T) and the diagonal.
+        let sym = |e: f64, i: usize, j: usize| e + c.delta * (r[i][j] + r[j][i]);
+        let m00 = sym(rigid[0], 0, 0) + c.axis;
+        let m10 = sym(rigid[1], 1, 0);
+        let m20 = sym(rigid[2], 2, 0);
+        let m11 = sym(rigid[3], 1, 1) + c.axis;
+        let m21 = sym(rigid[4], 2, 1);
+        let m22 = sym(rigid[5], 2, 2) + c.axis;
+        let m = Matrix3::new(m00, m10, m20, m10, m11, m21, m20, m21, m22);
+        vp += Vector3::new(cols[0].dot(&y), cols[1].dot(&y), cols[2].dot(&y));
         let gravity = Vector3::from_fn(|i, _| {
             c.knee_weight * k.knee_tangents[i].z + c.platform_weight * jac[(2, i)]
         });
-        let mut acc = Accumulator::new(self.mech.params().gravity);
-        acc.terms = DynamicsTerms {
+        let mut terms = DynamicsTerms {
             mass_matrix: m,
             velocity_product: vp,
             gravity,
         };
-        if let Some(load) = self.mech.payload() {
-            // A rigid body fixed to the platform, body by body (rare: no regrouping).
-            let rotation = mirror_rotation(n);
-            let omega_jacobian = pm * two_over_p;
-            let offset = rotation * load.offset;
-            let j_c = jac - offset.cross_matrix() * omega_jacobian;
-            let a_c = a0 + alpha0.cross(&offset) + omega.cross(&omega.cross(&offset));
-            acc.point_mass(load.mass, &j_c, &a_c);
-            let i_world = rotation * load.inertia * rotation.transpose();
-            acc.rotation(&i_world, &omega_jacobian, omega, alpha0);
+        if self.mech.payload().is_some() {
+            self.add_payload_motion(k, &mut terms);
         }
-        acc.terms
+        terms
+    }
+
+    /// A payload, a rigid body fixed to the platform, added body by body (no
+    /// regrouping): out of line, the payload-free stage does not carry it.
+    #[inline(never)]
+    fn add_payload_motion(&self, k: &Motion, terms: &mut DynamicsTerms) {
+        let Some(load) = self.mech.payload() else {
+            return;
+        };
+        let n = &k.n;
+        let jac = &k.jacobian;
+        let two_over_p = 2.0 / k.p_norm;
+        let omega_jacobian = Matrix3::from_columns(&[
+            n.cross(&jac.column(0)),
+            n.cross(&jac.column(1)),
+            n.cross(&jac.column(2)),
+        ]) * two_over_p;
+        let (omega, alpha0, a0) = (&k.omega, &k.omega_jacobian_dot_qd, &k.jacobian_dot_qd);
+        let rotation = mirror_rotation(n);
+        let offset = rotation * load.offset;
+        let j_c = jac - offset.cross_matrix() * omega_jacobian;
+        let a_c = a0 + alpha0.cross(&offset) + omega.cross(&omega.cross(&offset));
+        let mut acc = Accumulator::new(self.mech.params().gravity);
+        acc.terms = *terms;
+        acc.point_mass(load.mass, &j_c, &a_c);
+        let i_world = rotation * load.inertia * rotation.transpose();
+        acc.rotation(&i_world, &omega_jacobian, omega, alpha0);
+        *terms = acc.terms;
     }
 }
 
@@ -332,7 +452,9 @@ impl Dynamics for FullModel {
         qd: &Vector3<f64>,
         tau: &Vector3<f64>,
     ) -> Result<Vector3<f64>> {
-        ensure_finite("tau", tau.as_slice())?;
+        if !all_finite(tau) {
+            ensure_finite("tau", tau.as_slice())?;
+        }
         self.acceleration(q, qd, tau)
     }
 

@@ -1,7 +1,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::forward::{mirror_centre, mirror_rotation};
-use super::knee_and_tangent;
+use super::knee_and_tangent_of;
 use super::singularity::{SingularityLimits, check_limits};
 use crate::error::{Error, Result, ensure_finite};
 use crate::mechanism::Mechanism;
@@ -34,12 +34,22 @@ impl Configuration {
     #[inline]
     pub(super) fn at(mech: &Mechanism, q: &Vector3<f64>) -> Result<Self> {
         ensure_finite("q", q.as_slice())?;
+        Self::of_finite(mech, q)
+    }
+
+    /// [`Configuration::at`] for a `q` known to be finite.
+    #[inline(always)]
+    pub(super) fn of_finite(mech: &Mechanism, q: &Vector3<f64>) -> Result<Self> {
         let l = mech.link_length();
         let legs = mech.legs();
+        // The three sines and cosines first, one call after another: a call
+        // saves no vector register, so what is live across it is stored and
+        // reloaded, and here nothing is yet.
+        let trig = [q[0].sin_cos(), q[1].sin_cos(), q[2].sin_cos()];
         let mut knees = [Vector3::zeros(); 3];
         let mut knee_tangents = [Vector3::zeros(); 3];
         for i in 0..3 {
-            (knees[i], knee_tangents[i]) = knee_and_tangent(&legs[i], l, q[i]);
+            (knees[i], knee_tangents[i]) = knee_and_tangent_of(&legs[i], l, trig[i]);
         }
         let (p, p_norm) = mirror_centre(mech, q, &knees)?;
         let rows = knees.map(|s| p - s);
@@ -61,6 +71,7 @@ impl Configuration {
     }
 
     /// `|a_1| |a_2| |a_3|`, the scale of `det A`.
+    #[inline(always)]
     pub(super) fn leg_direction_scale(&self) -> f64 {
         (self.a.row(0).norm_squared() * self.a.row(1).norm_squared() * self.a.row(2).norm_squared())
             .sqrt()

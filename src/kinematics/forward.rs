@@ -49,7 +49,7 @@ pub fn forward_kinematics(mech: &Mechanism, q: &Vector3<f64>) -> Result<Pose> {
 
 /// The platform centre `p` of the mirror family through the spherical joints
 /// `s` (those at joint angles `q`, which the error messages name), and `|p|`.
-#[inline]
+#[inline(always)]
 pub(super) fn mirror_centre(
     mech: &Mechanism,
     q: &Vector3<f64>,
@@ -59,18 +59,25 @@ pub(super) fn mirror_centre(
     let scale = mech.link_length().powi(2).max(mech.radius().powi(2));
     let m2 = m.norm_squared();
     if m2 <= (1e-12 * scale).powi(2) {
-        return Err(Error::Degenerate(format!(
-            "forward kinematics at q = [{:.6}, {:.6}, {:.6}] rad: the spherical joints are collinear",
-            q[0], q[1], q[2]
-        )));
+        return Err(degenerate(q, "the spherical joints are collinear"));
     }
     let p = (2.0 * m.dot(&s[0]) / m2) * m;
     let p_norm = p.norm();
     if p_norm <= 1e-12 * mech.link_length() {
-        return Err(Error::Degenerate(format!(
-            "forward kinematics at q = [{:.6}, {:.6}, {:.6}] rad: the mirror plane passes through the base centre (p = 0)",
-            q[0], q[1], q[2]
-        )));
+        return Err(degenerate(
+            q,
+            "the mirror plane passes through the base centre (p = 0)",
+        ));
     }
     Ok((p, p_norm))
+}
+
+/// The error of a degenerate forward kinematics at `q`, out of the hot path.
+#[cold]
+#[inline(never)]
+fn degenerate(q: &Vector3<f64>, what: &str) -> Error {
+    Error::Degenerate(format!(
+        "forward kinematics at q = [{:.6}, {:.6}, {:.6}] rad: {what}",
+        q[0], q[1], q[2]
+    ))
 }

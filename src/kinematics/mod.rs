@@ -15,6 +15,7 @@ pub use differential::KinematicsData;
 pub use forward::{Pose, forward_kinematics, platform_rotation, spherical_joints};
 pub use inverse::{inverse_kinematics, leg_angle};
 pub use motion::Motion;
+pub(crate) use motion::all_finite;
 pub use singularity::{
     SingularityLimits, SingularityMeasures, WARN_SINGULARITY, singularity_measures,
 };
@@ -45,9 +46,18 @@ pub const KNEE_OUT: WorkingMode = [KneeMode::Out; 3];
 /// `S_i(alpha)` and `dS_i/dalpha_i = l (-sin alpha u_i + cos alpha z)` of one
 /// leg (docs/model.md section 1; the tangent is eq. 20 with its signs corrected,
 /// erratum 5), from one sine and cosine.
-#[inline]
+#[inline(always)]
 pub(crate) fn knee_and_tangent(leg: &Leg, l: f64, alpha: f64) -> (Vector3<f64>, Vector3<f64>) {
-    let (s, c) = alpha.sin_cos();
+    knee_and_tangent_of(leg, l, alpha.sin_cos())
+}
+
+/// [`knee_and_tangent`] from `(sin alpha, cos alpha)`.
+#[inline(always)]
+pub(crate) fn knee_and_tangent_of(
+    leg: &Leg,
+    l: f64,
+    (s, c): (f64, f64),
+) -> (Vector3<f64>, Vector3<f64>) {
     let (ux, uy) = (leg.radial.x, leg.radial.y);
     (
         leg.base_joint + l * Vector3::new(c * ux, c * uy, s),

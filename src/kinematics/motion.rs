@@ -42,14 +42,64 @@ pub struct Motion {
 impl Motion {
     /// The motion at `(q, qd)`, checked against the default singularity limits;
     /// the same errors as [`KinematicsData::compute`].
-    #[inline]
+    ///
+    /// Every check is made on the same numbers, by the same formulas, as
+    /// [`KinematicsData::compute`] makes it, so the decisions are the same to
+    /// the bit; only the message is left to a cold path, which runs the checks
+    /// again in their order and says which one failed.
+    #[inline(always)]
     pub fn compute(mech: &Mechanism, q: &Vector3<f64>, qd: &Vector3<f64>) -> Result<Self> {
+        match Self::unless_refused(mech, q, qd) {
+            Some(m) => Ok(m),
+            None => Self::compute_checked(mech, q, qd),
+        }
+    }
+
+    /// The motion, or `None` where [`Motion::compute`] fails (then
+    /// [`Motion::compute`] says why). For a caller that takes the two outcomes
+    /// apart, so that the motion is not moved from one to a shared place.
+    #[inline(always)]
+    pub(crate) fn unless_refused(
+        mech: &Mechanism,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+    ) -> Option<Self> {
+        if !(all_finite(q) && all_finite(qd)) {
+            return None;
+        }
+        let c = Configuration::of_finite(mech, q).ok()?;
+        check_limits(mech, &c, &SingularityLimits::default()).ok()?;
+        if c.det_a == 0.0 {
+            return None;
+        }
+        let m = Self::from_configuration(mech, &c, qd);
+        overflow_free(&m).then_some(m)
+    }
+
+    /// [`Motion::compute`] with each check in turn and its error.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn compute_checked(
+        mech: &Mechanism,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+    ) -> Result<Self> {
         ensure_finite("qd", qd.as_slice())?;
         let c = Configuration::at(mech, q)?;
         check_limits(mech, &c, &SingularityLimits::default())?;
         if c.det_a == 0.0 {
             return Err(Error::Numerical("A is not invertible (det A = 0)".into()));
         }
+        let m = Self::from_configuration(mech, &c, qd);
+        if !overflow_free(&m) {
+            return Err(overflow_error(qd));
+        }
+        Ok(m)
+    }
+
+    /// The velocity maps of a checked configuration (`det A != 0`).
+    #[inline(always)]
+    fn from_configuration(mech: &Mechanism, c: &Configuration, qd: &Vector3<f64>) -> Self {
         let inv_det = 1.0 / c.det_a;
         let (p, b, adj) = (&c.p, &c.b, &c.adj_a);
         // J = adj(A) B / det A: B is diagonal, so it scales the columns.
@@ -73,13 +123,7 @@ impl Motion {
         let p_norm_dot = n.dot(&p_dot);
         let omega_jacobian_dot_qd =
             n.cross(&jacobian_dot_qd) * two_over_p - omega * (two_over_p * p_norm_dot);
-        if !(jacobian_dot_qd.iter().chain(omega_jacobian_dot_qd.iter())).all(|v| v.is_finite()) {
-            return Err(Error::Numerical(format!(
-                "the joint rates qd = [{:e}, {:e}, {:e}] rad/s are too large: the velocity products overflow",
-                qd[0], qd[1], qd[2]
-            )));
-        }
-        Ok(Motion {
+        Motion {
             qd: *qd,
             p: *p,
             p_norm: c.p_norm,
@@ -90,8 +134,37 @@ impl Motion {
             jacobian_dot_qd,
             omega,
             omega_jacobian_dot_qd,
-        })
+        }
     }
+}
+
+/// The error for rates whose velocity products overflow.
+#[cold]
+#[inline(never)]
+fn overflow_error(qd: &Vector3<f64>) -> Error {
+    Error::Numerical(format!(
+        "the joint rates qd = [{:e}, {:e}, {:e}] rad/s are too large: the velocity products overflow",
+        qd[0], qd[1], qd[2]
+    ))
+}
+
+/// `true` when the three components are finite: `x - x` is 0 for a finite
+/// `x` and NaN for an infinite or NaN one, and a sum holding a NaN is NaN.
+/// The decision of `is_finite` on each, in fewer instructions and no branch.
+#[inline(always)]
+#[allow(
+    clippy::eq_op,
+    reason = "x - x is the test: 0 when finite, NaN otherwise"
+)]
+pub(crate) fn all_finite(v: &Vector3<f64>) -> bool {
+    (v.x - v.x) + (v.y - v.y) + (v.z - v.z) == 0.0
+}
+
+/// Rates far beyond any machine's overflow `|dp|^2` are refused rather than
+/// handed out as infinities: `dJ/dt qd` and `dJ_w/dt qd` must be finite.
+#[inline(always)]
+fn overflow_free(m: &Motion) -> bool {
+    all_finite(&m.jacobian_dot_qd) && all_finite(&m.omega_jacobian_dot_qd)
 }
 
 impl From<&KinematicsData> for Motion {

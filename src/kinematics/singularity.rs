@@ -189,6 +189,7 @@ fn cos_third_acos(r: f64) -> f64 {
     c
 }
 
+#[inline(always)]
 pub(super) fn check_limits(
     mech: &Mechanism,
     c: &Configuration,

@@ -207,6 +207,141 @@ fn fused_acceleration_fails_as_the_reference_chain_does() {
     }
 }
 
+/// Across the whole joint space (a grid of 29^3 configurations, each at a
+/// moderate rate, a fast one and rates far beyond overflow), the fused stage accepts
+/// exactly the states the reference chain accepts and refuses the others with
+/// the same message: its checks are made on the same numbers by the same
+/// formulas. (Rates within a factor of about 10 of overflowing `|dp|^2`,
+/// near 1e153 rad/s, can be decided differently: `Motion` and
+/// `KinematicsData` reach `dJ_w/dt qd` by different roundings.)
+/// The grid reaches the refusals for overflow, for a parallel singularity and
+/// for degenerate forward kinematics (not the serial singularities, thin sets
+/// it misses), so the test can fail; where both accept, the accelerations
+/// agree to the rounding of the conditioning and of the 2/|p| of the
+/// platform's maps.
+#[test]
+fn fused_acceleration_decides_as_the_reference_chain_across_joint_space() {
+    let mech = Mechanism::default();
+    let model = FullModel::new(mech.clone());
+    let tau = Vector3::new(0.01, -0.02, 0.03);
+    let mut seen = std::collections::BTreeMap::<String, usize>::new();
+    let mut worst = 0.0f64;
+    let steps = 29;
+    let angle = |k: usize| -3.1 + 6.2 * k as f64 / (steps - 1) as f64;
+    let mut configurations = Vec::new();
+    for i in 0..steps {
+        for j in 0..steps {
+            for k in 0..steps {
+                configurations.push(Vector3::new(angle(i), angle(j), angle(k)));
+            }
+        }
+    }
+    for q in configurations {
+        for qd in [
+            Vector3::new(0.7, -1.1, 0.4),
+            Vector3::new(40.0, -25.0, 60.0),
+            Vector3::new(1e200, 1e200, -1e200),
+        ] {
+            let kin = KinematicsData::compute(&mech, &q, &qd);
+            let old = kin.as_ref().map(|k| model.terms_reference(k));
+            let new = model.acceleration(&q, &qd, &tau);
+            let kind = match (&old, &new) {
+                (Err(a), Err(b)) => {
+                    assert_eq!(a.to_string(), b.to_string(), "q = {q:?}, qd = {qd:?}");
+                    match a {
+                        spw::Error::Singular { measure, .. } => measure.to_string(),
+                        spw::Error::Numerical(m) if m.contains("overflow") => "overflow".into(),
+                        e => format!("{e:?}").chars().take(12).collect(),
+                    }
+                }
+                (Ok(t), Ok(qdd)) => {
+                    let qdd_old = t.forward_dynamics(&tau).unwrap();
+                    let scale = t.mass_matrix.try_inverse().unwrap().norm()
+                        * (tau.norm() + t.velocity_product.norm() + t.gravity.norm());
+                    let e = (qdd - qdd_old).norm() / scale;
+                    // As at the random states where cond J <= 1e3 and |p|
+                    // is near l; beyond, rounding grows with the
+                    // conditioning and with the platform maps' 2/|p|
+                    // (eps cond J l/|p|: up to 9e-16 of it seen on
+                    // main's formulas and on these, up to 1.3e-10 in
+                    // all near p = 0).
+                    let cond = singularity_measures(&mech, &q).unwrap().cond_j;
+                    let reach = mech.link_length() / kin.as_ref().unwrap().p_norm;
+                    let tol = TOL.max(4e-15 * cond * reach);
+                    worst = worst.max(e / tol);
+                    assert!(
+                        e <= tol,
+                        "q = {q:?}, qd = {qd:?}: {e:e}, cond J {cond:e}, l/|p| {reach:e}"
+                    );
+                    "accepted".into()
+                }
+                (a, b) => panic!("q = {q:?}, qd = {qd:?}: reference {a:?}, fused {b:?}"),
+            };
+            *seen.entry(kind).or_default() += 1;
+        }
+    }
+    eprintln!("outcomes over the grid: {seen:?}; worst error / tolerance {worst:.3}");
+    for kind in [
+        "accepted",
+        "overflow",
+        "det A / (|a1| |a2| |a3|)",
+        "Degenerate(\"",
+    ] {
+        assert!(seen.contains_key(kind), "no {kind} on the grid: {seen:?}");
+    }
+}
+
+/// Non-finite input: the same kind and name as the reference chain, `tau`
+/// checked before the state.
+#[test]
+fn forward_dynamics_refuses_non_finite_input_by_name() {
+    let mech = Mechanism::default();
+    let model = FullModel::new(mech.clone());
+    let q = inverse_kinematics(&mech, &Vector3::new(0.02, 0.03, 0.09), KNEE_OUT).unwrap();
+    let qd = Vector3::new(0.7, -1.1, 0.4);
+    let bad = |v: Vector3<f64>, k: usize, x: f64| {
+        let mut v = v;
+        v[k] = x;
+        v
+    };
+    for k in 0..3 {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let tau = Vector3::new(0.05, 0.04, 0.06);
+            let name = |r: spw::Result<Vector3<f64>>| match r {
+                Err(spw::Error::NonFinite(name)) => name,
+                other => panic!("{other:?}"),
+            };
+            assert_eq!(
+                name(model.forward_dynamics(&q, &qd, &bad(tau, k, x))),
+                "tau"
+            );
+            assert_eq!(name(model.forward_dynamics(&bad(q, k, x), &qd, &tau)), "q");
+            assert_eq!(name(model.forward_dynamics(&q, &bad(qd, k, x), &tau)), "qd");
+            // Both bad: qd is checked first, as KinematicsData::compute does.
+            assert_eq!(
+                name(model.forward_dynamics(&bad(q, k, x), &bad(qd, k, x), &tau)),
+                "qd"
+            );
+        }
+    }
+}
+
+/// On a processor with AVX, `acceleration` runs a build of the stage with
+/// AVX's instructions; the operations are the same, so the bits are too.
+#[test]
+fn the_avx_build_of_the_stage_gives_the_portable_bits() {
+    for (name, mech) in mechanisms() {
+        let model = FullModel::new(mech.clone());
+        let mut rng = ChaCha8Rng::seed_from_u64(20);
+        for (q, qd) in states(&mech, 2000, 21) {
+            let tau = Vector3::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let a = model.acceleration(&q, &qd, &tau).unwrap();
+            let b = model.acceleration_portable(&q, &qd, &tau).unwrap();
+            assert_eq!(a, b, "{name}: q = {q:?}, qd = {qd:?}");
+        }
+    }
+}
+
 /// `timeseries.csv` of the default run, byte for byte what the `write!`
 /// formatting it replaced gives (Rust's `{}`, shortest round trip).
 #[test]
