@@ -259,16 +259,20 @@ impl FullModel {
             jac.column(2).into_owned(),
         ];
         let n = &k.n;
-        let two_over_p = 2.0 / k.p_norm;
+        // As Motion forms it (2 (1/|p|)), so that inlined the one division serves both.
+        let two_over_p = 2.0 * (1.0 / k.p_norm);
         // P = [n]x J, column by column. (Not P^T P = J^T J - (J^T n) (J^T n)^T,
         // fewer operations but a difference that loses the digits of P^T P
         // where dp/dt runs along n, at small |p|, where P^T P weighs most.)
         let pm = cols.map(|col| n.cross(&col));
         let lin = c.mass;
+        // The group's rotation weighs P^T P by I_t and (P^T z)(P^T z)^T by
+        // I_a - I_t: P's z row by I_a in all, its x and y rows by I_t.
         let rot = c.transverse * two_over_p * two_over_p;
-        let ax = (c.axial - c.transverse) * two_over_p * two_over_p;
+        let spin = c.axial * two_over_p * two_over_p;
         let entry = |i: usize, j: usize| {
-            lin * cols[i].dot(&cols[j]) + rot * pm[i].dot(&pm[j]) + ax * pm[i].z * pm[j].z
+            let (a, b) = (&pm[i], &pm[j]);
+            lin * cols[i].dot(&cols[j]) + rot * (a.x * b.x + a.y * b.y) + spin * (a.z * b.z)
         };
         // Summed here, so that P is dead before the legs' loop (fewer values
         // live at once, fewer stored and reloaded).
