@@ -204,7 +204,8 @@ pub(crate) fn defuzzify(
         DefuzzMethod::Mom | DefuzzMethod::Som | DefuzzMethod::Lom => {
             let mut top = Top { best: 0.0 };
             sweep(out, s, &mut top);
-            let mut set = MaxSet::new(top.best);
+            let lo = out.cells.bounds[0];
+            let mut set = MaxSet::new(top.best, 1e-7 * (out.hi - lo));
             sweep(out, s, &mut set);
             set.finish();
             match method {
@@ -220,6 +221,11 @@ pub(crate) fn defuzzify(
 /// What the sweep reports: segments of the aggregated set, in increasing order.
 trait Visitor {
     fn poly(&mut self, u: f64, v: f64, p: &Poly);
+    /// A sum of rule outputs that are polynomials on `[u, v]`: `q` is their
+    /// sum as one polynomial (for the integrals), `parts` the outputs.
+    fn poly_sum(&mut self, u: f64, v: f64, q: &Poly, _parts: &[Poly]) {
+        self.poly(u, v, q);
+    }
     fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64);
     /// A smooth segment known to be monotone (one piece of one term): its
     /// extremes are its ends.
@@ -365,12 +371,14 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                 AggMethod::Max => mixed_envelope(&s.fns, out.slots, &mut s.cross, a, b, visit),
                 AggMethod::Sum if all_poly => {
                     let mut q = Poly::constant(0.0).shifted(a);
+                    s.polys.clear();
                     for f in s.fns.iter() {
                         if let Stretch::Poly(p) = f {
                             q = q.plus(p);
+                            s.polys.push(*p);
                         }
                     }
-                    visit.poly(a, b, &q);
+                    visit.poly_sum(a, b, &q, &s.polys);
                 }
                 AggMethod::Probor if all_poly && s.fns.len() == 1 => {
                     if let Stretch::Poly(p) = &s.fns[0] {
@@ -391,6 +399,16 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                         }
                     }
                     visit.poly(a, b, &Poly::constant(c));
+                }
+                // One smooth rule output alone (the arms above took the
+                // polynomial ones): `0 + y` and `0 + y - 0 y` are `y` exactly,
+                // one piece of one term, monotone on the stretch, so its
+                // extremes are its ends and not a search's estimate.
+                AggMethod::Sum | AggMethod::Probor if s.terms.len() == 1 => {
+                    let t = &s.terms[0];
+                    let shape = &out.slots[t.slot as usize];
+                    let f = |x: f64| out.imp.apply(t.level, shape.membership(x));
+                    visit.smooth_monotone(a, b, &f);
                 }
                 // A sum or probor of smooth functions is smooth on [a, b].
                 AggMethod::Sum | AggMethod::Probor => {
@@ -669,18 +687,41 @@ fn top_at(polys: &[Poly], m: f64) -> &Poly {
 /// the plateau (issue 14). Under min implication a rule output never
 /// exceeds its level; at the cut it now does not either.
 fn settle_on_level(p: &Poly, level: f64, x: f64, u: f64, v: f64) -> f64 {
+    if p.eval(x) <= level {
+        return x;
+    }
     // The side where p < level (unclipped) is below x if p rises there.
+    // Steps of 1, 2, 4... units in the last place until p is at most the
+    // level, then bisection back towards x: the root of a flat side (a
+    // zmf cut at 1.6e-5, slope 0.007) lies 30 units or more from its
+    // computed value, and 16 single steps (as before) gave up there, left
+    // the cut 1.4e-12 of the level above it and the point took the height
+    // from the plateau (mom half the range off, 10,000-system runs).
     let rising = p.c1 + 2.0 * p.c2 * (x - p.x0) > 0.0;
-    let mut c = x;
-    for _ in 0..16 {
+    let dir = if rising { -1.0 } else { 1.0 };
+    let mut bad = x;
+    let mut step = f64::EPSILON * x.abs().max(f64::MIN_POSITIVE);
+    for _ in 0..64 {
+        let c = (x + dir * step).clamp(u, v);
         if p.eval(c) <= level {
-            return c;
+            let mut good = c;
+            loop {
+                let m = 0.5 * (bad + good);
+                if m == bad || m == good {
+                    return good;
+                }
+                if p.eval(m) <= level {
+                    good = m;
+                } else {
+                    bad = m;
+                }
+            }
         }
-        let next = if rising { c.next_down() } else { c.next_up() };
-        if next <= u || next >= v {
+        if c == u || c == v {
             break;
         }
-        c = next;
+        bad = c;
+        step *= 2.0;
     }
     x
 }
@@ -783,8 +824,54 @@ impl Visitor for Bisector {
             return;
         }
         let (a, _) = quadrature::moments(f, u, v);
-        self.find(u, v, a, &|x| quadrature::moments(f, u, x).0);
+        if self.cum + a < self.target {
+            self.cum += a;
+            return;
+        }
+        let need = self.target - self.cum;
+        self.result = Some(if need <= 0.0 {
+            u
+        } else {
+            area_point(f, u, v, a, need)
+        });
     }
+}
+
+/// The `x` in `[u, v]` where the area of `f` (smooth, non-negative) over
+/// `[u, x]` is `need` (`0 < need <= area`, the area over `[u, v]`), by
+/// Newton's method on the area (its slope is `f`) kept inside a bracket,
+/// bisecting where a step leaves it. Each step is one adaptive quadrature:
+/// about six of them, where bisection to rounding took 60 to 200 (a smooth
+/// bisector segment cost 10 to 30 ms, 10,000-system runs).
+fn area_point(f: &dyn Fn(f64) -> f64, u: f64, v: f64, area: f64, need: f64) -> f64 {
+    // The area below `lo` is short of `need`; below `hi` it reaches it.
+    let (mut lo, mut hi) = (u, v);
+    let mut x = u + (v - u) * (need / area).min(1.0);
+    for _ in 0..200 {
+        if !(x > lo && x < hi) {
+            x = 0.5 * (lo + hi);
+            if x <= lo || x >= hi {
+                break;
+            }
+        }
+        let ax = quadrature::moments(f, u, x).0;
+        if ax >= need {
+            hi = x;
+        } else {
+            lo = x;
+        }
+        let fx = f(x);
+        if fx > 0.0 {
+            let next = x - (ax - need) / fx;
+            if (next - x).abs() <= 4.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE) {
+                return next.clamp(lo, hi);
+            }
+            x = next;
+        } else {
+            x = f64::NAN; // flat at zero here: bisect
+        }
+    }
+    hi
 }
 
 /// Relative tolerance of the height: values within `TIE * height` of it
@@ -796,9 +883,32 @@ struct Top {
     best: f64,
 }
 
+/// The sum of `parts` at `x`, each evaluated about its own origin. Where
+/// a term is cut at a tiny level (a firing strength of 1e-5 or 1e-9), the
+/// summed polynomial, re-expanded about the stretch's start, rounds to
+/// `eps` times its coefficients (about 1), which is 1e-7 or more of the
+/// height: at the cut it rose above the plateau of the clipped terms, took
+/// the height alone, and mom, som and lom reported that point instead of
+/// the plateau (half the range off, 10,000-system runs). Each part is at
+/// most its level there ([`settle_on_level`]): so is their sum.
+#[inline]
+fn sum_at(parts: &[Poly], x: f64) -> f64 {
+    let mut acc = 0.0;
+    for p in parts {
+        acc += p.eval(x);
+    }
+    acc
+}
+
 impl Visitor for Top {
     fn poly(&mut self, u: f64, v: f64, p: &Poly) {
         self.best = self.best.max(p.max_on(u, v).0);
+    }
+    fn poly_sum(&mut self, u: f64, v: f64, q: &Poly, parts: &[Poly]) {
+        let (_, at) = q.max_on(u, v);
+        for x in [u, at, v] {
+            self.best = self.best.max(sum_at(parts, x));
+        }
     }
     fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
         self.best = self.best.max(quadrature::maximise(f, u, v).0);
@@ -819,7 +929,11 @@ struct MaxSet {
     centre_sum: f64,
     points: usize,
     point_sum: f64,
-    last_point: f64,
+    /// Points closer than this are one maximum (see [`MaxSet::point`]).
+    merge: f64,
+    /// The last point, its value and whether a search located it, not yet
+    /// counted: a nearby higher one may replace it.
+    pending: Option<(f64, f64, bool)>,
     /// Smallest and largest magnitude on the plateaus, and among the points.
     plateau: Extremes,
     isolated: Extremes,
@@ -849,7 +963,7 @@ impl Extremes {
 }
 
 impl MaxSet {
-    fn new(top: f64) -> Self {
+    fn new(top: f64, merge: f64) -> Self {
         MaxSet {
             top,
             // Values within this of the height count as reaching it: ties
@@ -861,7 +975,8 @@ impl MaxSet {
             centre_sum: 0.0,
             points: 0,
             point_sum: 0.0,
-            last_point: f64::NAN,
+            merge,
+            pending: None,
             plateau: Extremes::default(),
             isolated: Extremes::default(),
             smallest: None,
@@ -881,6 +996,7 @@ impl MaxSet {
 
     /// Settles som and lom once the sweep is done.
     fn finish(&mut self) {
+        self.count_pending();
         let e = if self.length > 0.0 {
             &self.plateau
         } else {
@@ -890,14 +1006,39 @@ impl MaxSet {
         self.largest = e.largest;
     }
 
-    fn point(&mut self, x: f64) {
-        if x == self.last_point {
-            return;
+    /// A point `x` where the aggregate, `y` there, reaches the height;
+    /// `located`: found by a search (quadrature::maximise), not a stretch
+    /// end. Points come in increasing order; one closer than `merge` to the
+    /// last is the same maximum, placed at the higher of the two. Where a
+    /// smooth maximum lies a hair from a stretch end (a gaussmf's centre,
+    /// with another term's tail moving it 1.3e-6 off), the end reaches the
+    /// height too (within `TIE H`) without being a maximum: counted beside
+    /// the located maximum it moved mom by half their distance, and dropped
+    /// for it (the rule before) it replaced the maximum by the end (8e-8 of
+    /// the range, 10,000-system runs). Where the two are equal to rounding
+    /// (64 eps H) the search cannot tell them apart, and the end, placed
+    /// exactly, is kept.
+    fn point(&mut self, x: f64, y: f64, located: bool) {
+        if let Some((p, py, pl)) = self.pending {
+            if x - p <= self.merge {
+                let tie = (y - py).abs() <= 64.0 * f64::EPSILON * self.top;
+                let better = if tie { pl && !located } else { y > py };
+                if better {
+                    self.pending = Some((x, y, located));
+                }
+                return;
+            }
+            self.count_pending();
         }
-        self.last_point = x;
-        self.points += 1;
-        self.point_sum += x;
-        self.isolated.consider(x);
+        self.pending = Some((x, y, located));
+    }
+
+    fn count_pending(&mut self) {
+        if let Some((x, _, _)) = self.pending.take() {
+            self.points += 1;
+            self.point_sum += x;
+            self.isolated.consider(x);
+        }
     }
 
     fn reaches(&self, y: f64) -> bool {
@@ -927,30 +1068,51 @@ impl Visitor for MaxSet {
         let mut xs = [u, at, v];
         xs.sort_unstable_by(f64::total_cmp);
         for x in xs {
-            if self.reaches(p.eval(x)) {
-                self.point(x);
+            let y = p.eval(x);
+            if self.reaches(y) {
+                self.point(x, y, false);
+            }
+        }
+    }
+    fn poly_sum(&mut self, u: f64, v: f64, q: &Poly, parts: &[Poly]) {
+        if q.is_constant() {
+            if self.reaches(sum_at(parts, 0.5 * (u + v))) {
+                self.interval(u, v);
+            }
+            return;
+        }
+        let (_, at) = q.max_on(u, v);
+        let mut xs = [u, at, v];
+        xs.sort_unstable_by(f64::total_cmp);
+        for x in xs {
+            let y = sum_at(parts, x);
+            if self.reaches(y) {
+                self.point(x, y, false);
             }
         }
     }
     fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
         for x in [u, v] {
-            if self.reaches(f(x)) {
-                self.point(x);
+            let y = f(x);
+            if self.reaches(y) {
+                self.point(x, y, false);
             }
         }
     }
     fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+        // A maximum at an end is also found by the search a hair inside,
+        // equal to rounding (within 1e-8 of an end where the slope is zero
+        // the values differ only by rounding): `point` merges the two into
+        // the end; it counted as a second maximum wherever the stretch was
+        // short (mom 1.3e-9 of the range off, 10,000-system runs).
         let (y, at) = quadrature::maximise(f, u, v);
-        let (fu, fv) = (f(u), f(v));
-        // A maximum at an end of the stretch (a peak of one term, a cell
-        // bound) is found by the search a hair inside it: the same point,
-        // not a second one (it moved som, lom and mom by 1e-9 of the range,
-        // issue 14).
-        let near = 1e-6 * (v - u);
-        let at_end = (at - u <= near && self.reaches(fu)) || (v - at <= near && self.reaches(fv));
-        for (y, x, keep) in [(fu, u, true), (y, at, !at_end), (fv, v, true)] {
-            if keep && self.reaches(y) {
-                self.point(x);
+        for (y, x, located) in [
+            (f(u), u, false),
+            (y, at, at > u && at < v),
+            (f(v), v, false),
+        ] {
+            if self.reaches(y) {
+                self.point(x, y, located);
             }
         }
     }

@@ -103,7 +103,13 @@ fn adapt(f: &dyn Fn(f64) -> f64, a: f64, b: f64, depth: u32) -> [f64; 2] {
 /// a 33-point scan refined by golden-section search around the best point.
 pub(crate) fn maximise(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     const K: usize = 32;
-    let at = |i: usize| a + (b - a) * (i as f64) / (K as f64);
+    let at = |i: usize| {
+        if i == K {
+            b
+        } else {
+            a + (b - a) * (i as f64) / (K as f64)
+        }
+    };
     let mut best = (f(a), a);
     let mut best_i = 0;
     for i in 1..=K {
@@ -147,7 +153,12 @@ pub(crate) fn maximise(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     // The bracket is cut to the stretch: a maximum near one of its ends (a
     // falling quadratic starting flat beside a rising curve, issue 14) was
     // left at the golden-section estimate, 1e-8 of the scale off.
-    let h = 1e-6 * (1.0 + best.1.abs());
+    // Nearer an end than the step, a quarter of that distance: the
+    // difference must stay inside the stretch, and a maximum 1.3e-6 from
+    // one (a gaussmf's centre and another term's tail) was otherwise left
+    // at its golden-section estimate.
+    let room = (best.1 - a).min(b - best.1);
+    let h = (1e-6 * (1.0 + best.1.abs())).min(0.25 * room);
     let slope = |x: f64| f(x + h) - f(x - h);
     let (mut l, mut r) = ((best.1 - 1e3 * h).max(a + h), (best.1 + 1e3 * h).min(b - h));
     if l < r && slope(l) > 0.0 && slope(r) < 0.0 {

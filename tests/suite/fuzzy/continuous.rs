@@ -278,14 +278,21 @@ impl Aggregate {
     /// `1 - mu`: their rounding is `eps` absolute, not relative to the
     /// (possibly tiny) result, and a tolerance below it is never met (the
     /// adaptive rule then halved every stretch 40 times: a dsigmf min/sum
-    /// system of issue 14 ran for minutes).
+    /// system of issue 14 ran for minutes). Under min implication that
+    /// rounding is `eps` whatever the level: where the term is below its
+    /// level it is the term itself (`1 - m` with `m` near 1 carries the
+    /// rounding of `m`, about `eps`), not `eps` times the level. Taking it
+    /// as `eps * w` left a floor below the rounding whenever the rule fired
+    /// at `w < 1`, and the 10,000-system runs hung there (a NOT zmf summed
+    /// with a clipped pimf, both firing at 1.6e-4: regression test
+    /// `reference_floor_of_a_not_term_below_its_level`).
     fn tol(&self, len: f64, rel: f64) -> f64 {
         let h = self.scale.max(f64::MIN_POSITIVE);
         let absolute: f64 = self
             .rules
             .iter()
-            .filter(|r| r.negated || r.name == "dsigmf")
-            .map(|r| if self.min_imp { r.w.min(1.0) } else { r.w })
+            .filter(|r| r.w > 0.0 && (r.negated || r.name == "dsigmf"))
+            .map(|r| if self.min_imp { 1.0 } else { r.w })
             .sum();
         len * (rel * h).max(4.0 * f64::EPSILON * absolute)
     }
@@ -352,6 +359,13 @@ impl Aggregate {
     }
 }
 
+/// The most evaluations of the integrand one [`simpson`] call may make.
+/// Depth 40 alone bounds the work only by 2^40: a stretch whose tolerance
+/// is never met (rounding above it) would run for hours. Past this budget
+/// the reference panics, naming the stretch and the tolerance; the property
+/// test reports the system's seed and index and writes it out.
+pub const SIMPSON_BUDGET: u64 = 1 << 22;
+
 /// `(integral of f, integral of y f)` over `[a, b]` by adaptive Simpson with
 /// Richardson extrapolation, to `tol` (absolute, on each).
 pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
@@ -374,12 +388,20 @@ pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
         whole: [f64; 2],
         tol: f64,
         depth: u32,
+        budget: &mut u64,
     ) -> [f64; 2] {
         let m = 0.5 * (a + b);
         let (l, r) = (0.5 * (a + m), 0.5 * (m + b));
         if depth == 0 || l <= a || r >= b {
             return whole;
         }
+        if *budget < 2 {
+            panic!(
+                "continuous::simpson: more than {SIMPSON_BUDGET} evaluations \
+                 (at [{a:e}, {b:e}], tolerance {tol:e}, depth left {depth})"
+            );
+        }
+        *budget -= 2;
         let (fl, fr) = (f(l), f(r));
         let left = rule(fa, fl, fm, a, m);
         let right = rule(fm, fr, fb, m, b);
@@ -397,8 +419,8 @@ pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
                 left[1] + right[1] + d1 / 15.0,
             ];
         }
-        let x = rec(f, a, m, fa, fl, fm, left, tol / 2.0, depth - 1);
-        let y = rec(f, m, b, fm, fr, fb, right, tol / 2.0, depth - 1);
+        let x = rec(f, a, m, fa, fl, fm, left, tol / 2.0, depth - 1, budget);
+        let y = rec(f, m, b, fm, fr, fb, right, tol / 2.0, depth - 1, budget);
         [x[0] + y[0], x[1] + y[1]]
     }
     if b <= a {
@@ -406,7 +428,19 @@ pub fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
     }
     let m = 0.5 * (a + b);
     let (fa, fm, fb) = (f(a), f(m), f(b));
-    let r = rec(f, a, b, fa, fm, fb, rule(fa, fm, fb, a, b), tol, 40);
+    let mut budget = SIMPSON_BUDGET;
+    let r = rec(
+        f,
+        a,
+        b,
+        fa,
+        fm,
+        fb,
+        rule(fa, fm, fb, a, b),
+        tol,
+        40,
+        &mut budget,
+    );
     (r[0], r[1])
 }
 
@@ -653,6 +687,16 @@ pub struct MaxSet {
     /// gaussmf or a probor saturating towards 1), so which of its points
     /// reach is decided by rounding and by where the stretches end.
     pub flat_to_rounding: bool,
+    /// Why the set is decided by rounding (the property test counts the
+    /// systems by reason).
+    pub rounding_reason: &'static str,
+    /// How far rounding of the plateau ends (a few units in the last place
+    /// each) can move mom: `sum |e - mom| 4 ulp(e) / length` over the ends
+    /// that do not touch another plateau. A short plateau far from another
+    /// one makes mom the ratio of two differences of nearby numbers (two
+    /// trimf tips clipped at 1 - 1.6e-8, plateaus 1e-7 long and 2.7 apart:
+    /// 1.7e-8 of movement, 10,000-system runs).
+    pub mom_rounding: f64,
     /// The set has no plateau and some point of it is a maximum located
     /// numerically (inside a smooth sum or probor), to about 1e-9 of the range.
     pub numeric: bool,
@@ -660,6 +704,11 @@ pub struct MaxSet {
 
 /// The tie tolerance of the height (docs/fuzzy.md, "Exact").
 pub const TIE: f64 = 1e-13;
+
+/// The property test's tolerance for mom, som and lom (a fraction of the
+/// range): a plateau end that rounding alone moves by more than this is
+/// not compared.
+pub const ROUNDING_SPAN: f64 = 1e-10;
 
 impl Aggregate {
     fn part(&self, r: &RuleOut, u: f64, v: f64) -> Part {
@@ -672,8 +721,11 @@ impl Aggregate {
             return Part::Const(if self.min_imp { r.w.min(y) } else { r.w * y });
         }
         // Min implication cuts the term at its level: the stretch ends at
-        // every crossing, so one test inside tells the side.
-        if self.min_imp && r.membership(m) >= r.w {
+        // every crossing, so one test inside tells the side. Not at a level
+        // of 1 or more: a term that is not flat by its formula stays below
+        // 1, and reads 1 only by rounding (a NOT gaussmf far from its
+        // centre), which is no plateau.
+        if self.min_imp && r.w < 1.0 && r.membership(m) >= r.w {
             return Part::Const(r.w);
         }
         Part::Varying
@@ -712,7 +764,18 @@ impl Aggregate {
     fn interior_maxima(&self, u: f64, v: f64, out: &mut Vec<f64>) {
         const N: usize = 64;
         let x = |i: usize| u + (v - u) * i as f64 / N as f64;
-        let y: Vec<f64> = (0..=N).map(|i| self.at(x(i))).collect();
+        // The stretch's own function, also at its ends: where a term jumps
+        // there (a step smf, `a >= b`, under NOT) the aggregate at the end
+        // itself is the other side's value, and the stencils below that
+        // touched it saw a false fall and placed a maximum 3.8e-6 inside
+        // (2.7e-7 of the range, 10,000-system runs).
+        let (ui, vi) = if u.next_up() < v.next_down() {
+            (u.next_up(), v.next_down())
+        } else {
+            (0.5 * (u + v), 0.5 * (u + v))
+        };
+        let f = |t: f64| self.at(t.clamp(ui, vi));
+        let y: Vec<f64> = (0..=N).map(|i| f(x(i))).collect();
         // The ends take part: a maximum between an end and the next sample
         // (a falling quadratic starts flat beside a rising curve) has its
         // best sample at the end.
@@ -730,7 +793,6 @@ impl Aggregate {
                 // of a central difference where the maximum is too near a
                 // stretch end for the wider stencil; both stay inside the
                 // stretch, where the aggregate is smooth.
-                let f = |t: f64| self.at(t);
                 let h5 = 1e-4 * (v - u);
                 let slope5 =
                     |t: f64| 8.0 * (f(t + h5) - f(t - h5)) - (f(t + 2.0 * h5) - f(t - 2.0 * h5));
@@ -739,16 +801,46 @@ impl Aggregate {
                 let (l, r) = (x(i.saturating_sub(1)), x((i + 1).min(N)));
                 let (a5, b5) = (l + 2.0 * h5, r - 2.0 * h5);
                 let (a3, b3) = (l + h3, r - h3);
+                // Closer still to a stretch end (a gaussmf's centre, where
+                // another term's tail moved the maximum 4.5e-6 off it), a
+                // difference over 1e-9 of the stretch: the curvature over
+                // that step still exceeds the rounding of the values.
+                let h1 = 1e-9 * (v - u);
+                let slope1 = |t: f64| f(t + h1) - f(t - h1);
+                let (a1, b1) = (l + h1, r - h1);
                 if a5 < b5 && slope5(a5) > 0.0 && slope5(b5) < 0.0 {
-                    found.push(bisect_sign(&|t| -slope5(t), a5, b5, true));
+                    // Polished by the central difference: the five-point
+                    // stencil's error grows with the fifth derivative, and
+                    // beside a gbellmf's cusp (b < 1, its curvature unbounded
+                    // at the centre) it placed a maximum 1.3e-7 off (1.9e-8
+                    // of the range; the engine was right to 2e-11, mpmath).
+                    let x5 = bisect_sign(&|t| -slope5(t), a5, b5, true);
+                    let k = 100.0 * h3;
+                    let (p, q) = ((x5 - k).max(a3), (x5 + k).min(b3));
+                    // Taken only where it is clearly higher: where the
+                    // maximum is flat, the central difference's sign is
+                    // rounding's and it wandered 5e-7 off.
+                    let x3 = if p < q && slope3(p) > 0.0 && slope3(q) < 0.0 {
+                        bisect_sign(&|t| -slope3(t), p, q, true)
+                    } else {
+                        x5
+                    };
+                    let (y5, y3) = (f(x5), f(x3));
+                    found.push(if y3 > y5 + 16.0 * f64::EPSILON * y5.abs() {
+                        x3
+                    } else {
+                        x5
+                    });
                 } else if a3 < b3 && slope3(a3) > 0.0 && slope3(b3) < 0.0 {
                     found.push(bisect_sign(&|t| -slope3(t), a3, b3, true));
+                } else if a1 < b1 && slope1(a1) > 0.0 && slope1(b1) < 0.0 {
+                    found.push(bisect_sign(&|t| -slope1(t), a1, b1, true));
                 } else {
                     found.push(x(i));
                 }
             }
         }
-        out.extend(found.into_iter().filter(|&t| self.at(t) > ends));
+        out.extend(found.into_iter().filter(|&t| f(t) > ends));
     }
 
     /// The maximum set of the aggregate, from the stretches on which every
@@ -822,7 +914,16 @@ impl Aggregate {
         }
         let first_numeric = cands.len();
         cands.extend(&numeric);
-        let vals: Vec<f64> = cands.iter().map(|&x| self.at(x)).collect();
+        // The value at a point is the larger of the aggregate there and its
+        // limits from either side: at a jump (a step smf under NOT) the
+        // supremum is approached from one side and not reached, and denser
+        // samples converge to the jump (exact mode's definition).
+        let usc = |x: f64| {
+            self.at(x)
+                .max(self.at(x.next_down()))
+                .max(self.at(x.next_up()))
+        };
+        let vals: Vec<f64> = cands.iter().map(|&x| usc(x)).collect();
         let height = flats
             .iter()
             .map(|f| f.2)
@@ -848,18 +949,108 @@ impl Aggregate {
             || cands[first_numeric..].iter().any(|&x| {
                 self.at(x) >= reach && (self.at(x - step) >= reach || self.at(x + step) >= reach)
             });
-        for (k, (x, y)) in cands.into_iter().zip(vals).enumerate() {
-            if y >= reach {
-                set.points.push(x);
+        if set.flat_to_rounding {
+            set.rounding_reason = "flat to within TIE H over 1e-6 of the range";
+        }
+        for (k, (x, y)) in cands.iter().zip(&vals).enumerate() {
+            if *y >= reach {
+                set.points.push(*x);
                 set.numeric |= k >= first_numeric;
             }
         }
+        // A point of the set beside which a varying stretch still reaches
+        // the height 1e-6 of the range away: the aggregate is flat to within
+        // `TIE H` there (a sigmoid saturating towards 1 under probor reaches
+        // 1 - 1e-13 over a fifth of the range, issue 14), so which of its
+        // points reach is decided by rounding too.
+        let in_plateau = |t: f64| set.plateaus.iter().any(|&(a, b)| t >= a && t <= b);
+        let beside = set.points.iter().any(|&x| {
+            [x - step, x + step].into_iter().any(|t| {
+                t >= self.lo
+                    && t <= self.hi
+                    && !in_plateau(t)
+                    && varying.iter().any(|&(u, v)| t > u && t < v)
+                    && self.at(t) >= reach
+            })
+        });
+        if beside && !set.flat_to_rounding {
+            set.flat_to_rounding = true;
+            set.rounding_reason = "a point beside which the aggregate stays within TIE H";
+        }
         set.numeric &= set.plateaus.is_empty();
-        set.points.sort_by(f64::total_cmp);
         // A maximum at a stretch end is also found by the search inside the
-        // stretch, a hair away: one point.
+        // stretch, a hair away; a smooth maximum a hair from a stretch end
+        // leaves the end within `TIE H` too: one point, the higher (the
+        // first was kept before, which picked the end when the maximum lay
+        // to its right). Where the two are equal to rounding (64 eps H) the
+        // search cannot tell them apart, and the stretch end, placed from
+        // the formulas, is kept (as exact mode does, docs/fuzzy.md).
         let near = 1e-7 * (self.hi - self.lo);
-        set.points.dedup_by(|b, a| *b - *a <= near);
+        let mut pts: Vec<(f64, f64, bool)> = Vec::new();
+        for (k, (x, y)) in cands.iter().zip(&vals).enumerate() {
+            if *y >= reach {
+                pts.push((*x, *y, k >= first_numeric));
+            }
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut merged: Vec<(f64, f64, bool)> = Vec::new();
+        for p in pts {
+            match merged.last_mut() {
+                Some(last) if p.0 - last.0 <= near => {
+                    let tie = (p.1 - last.1).abs() <= 64.0 * f64::EPSILON * height;
+                    let better = if tie { last.2 && !p.2 } else { p.1 > last.1 };
+                    if better {
+                        *last = p;
+                    }
+                }
+                _ => merged.push(p),
+            }
+        }
+        set.points = merged.iter().map(|p| p.0).collect();
+        set.numeric = set.plateaus.is_empty() && merged.iter().any(|p| p.2);
+        // Plateau ends where the aggregate outside stays within rounding of
+        // the height over the test's tolerance: the crossing is placed by
+        // the rounding of the term's values, not by its formula (a gaussmf
+        // clipped at 1 - 2^-53, one unit below its peak: its plateau is 1e-8
+        // wide, and where its ends fall is rounding's choice to 2e-9).
+        let span = self.hi - self.lo;
+        let delta = ROUNDING_SPAN * span;
+        let floor = height - 16.0 * f64::EPSILON * height;
+        // Only crossings: at a break of a term's formula (an smf's top, a
+        // gauss2mf's centre) the curve meets the plateau tangentially, but
+        // the formula places the end.
+        let breaks: Vec<f64> = self
+            .rules
+            .iter()
+            .flat_map(|r| turning(r.name, &r.params, self.lo, self.hi))
+            .collect();
+        let in_plateau = |t: f64| set.plateaus.iter().any(|&(a, b)| t >= a && t <= b);
+        let mut exposed = Vec::new();
+        for &(a, b) in &set.plateaus {
+            for (e, out) in [(a, a - delta), (b, b + delta)] {
+                if out >= self.lo && out <= self.hi && !in_plateau(out) {
+                    exposed.push(e);
+                    if !breaks.contains(&e) && self.at(out) >= floor {
+                        set.flat_to_rounding = true;
+                        set.rounding_reason = "a plateau end placed by rounding";
+                    }
+                }
+            }
+        }
+        if !set.plateaus.is_empty() {
+            let len: f64 = set.plateaus.iter().map(|(a, b)| b - a).sum();
+            let mom = set
+                .plateaus
+                .iter()
+                .map(|(a, b)| 0.5 * (a + b) * (b - a))
+                .sum::<f64>()
+                / len;
+            set.mom_rounding = exposed
+                .iter()
+                .map(|&e| (e - mom).abs() * 4.0 * (e.abs() * f64::EPSILON).max(f64::MIN_POSITIVE))
+                .sum::<f64>()
+                / len;
+        }
         set
     }
 }

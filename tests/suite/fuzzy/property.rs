@@ -242,8 +242,15 @@ fn system(rng: &mut ChaCha8Rng, defuzz: DefuzzMethod) -> (FuzzySystem, Vec<f64>)
     (sys, x)
 }
 
-/// The continuous reference for centroid and bisector: the value and the
-/// error allowed, as a fraction of the output range.
+thread_local! {
+    /// Why a system was counted and not compared, while [`reference`] gives
+    /// an infinite tolerance (per thread: the tests run in parallel).
+    static REASON: std::cell::Cell<&'static str> = const { std::cell::Cell::new("") };
+}
+
+/// The continuous reference: the value and the error allowed, as a fraction
+/// of the output range; an infinite tolerance where rounding decides the
+/// answer (the reason in [`REASON`]).
 fn reference(sys: &FuzzySystem, x: &[f64], y: f64) -> (f64, f64) {
     let w = continuous::firing(sys, x);
     let [lo, hi] = sys.outputs[0].range;
@@ -269,7 +276,13 @@ fn reference(sys: &FuzzySystem, x: &[f64], y: f64) -> (f64, f64) {
         }
         method => {
             let set = agg.max_set();
+            let span = lo.max(hi) - lo.min(hi);
             if set.flat_to_rounding {
+                REASON.set(set.rounding_reason);
+                return (f64::NAN, f64::INFINITY);
+            }
+            if method == DefuzzMethod::Mom && set.mom_rounding > MAX_TOL * span {
+                REASON.set("short plateaus whose ends' rounding moves mom");
                 return (f64::NAN, f64::INFINITY);
             }
             let r = continuous::of_max_set(&set, method.matlab_name()).unwrap_or((lo + hi) / 2.0);
@@ -299,6 +312,20 @@ const MAX_TOL: f64 = 1e-10;
 /// difference seen 1.2e-9; mpmath sided with the engine where checked).
 const NUMERIC_MAX_TOL: f64 = 1e-8;
 
+/// Writes a failing system to `SPW_FUZZY_DUMP/s{seed}_{n}.fis` when set.
+fn dump(seed: u64, n: usize, x: &[f64], y: f64, r: f64, err: f64, sys: &FuzzySystem) {
+    if let Ok(dir) = std::env::var("SPW_FUZZY_DUMP") {
+        let _ = std::fs::create_dir_all(&dir);
+        let _ = std::fs::write(
+            format!("{dir}/s{seed}_{n}.fis"),
+            format!(
+                "% at {x:?}: exact {y}, reference {r}, err {err:e}\n{}",
+                write_fis(sys)
+            ),
+        );
+    }
+}
+
 /// `count` random systems from `seed`, cycling over `methods`.
 fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     let count = std::env::var("SPW_FUZZY_COUNT")
@@ -316,6 +343,13 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     let only: Option<usize> = std::env::var("SPW_FUZZY_ONLY")
         .ok()
         .and_then(|v| v.parse().ok());
+    // SPW_FUZZY_PROGRESS=1 prints each system's index and the time its
+    // engine and reference evaluations took (run with --nocapture), so that a
+    // slow system can be found while the run is going.
+    let progress = std::env::var_os("SPW_FUZZY_PROGRESS").is_some();
+    let start = std::time::Instant::now();
+    let mut reference_failures = 0;
+    let mut reasons: std::collections::BTreeMap<&str, usize> = Default::default();
     for n in 0..count {
         let (sys, x) = system(&mut rng, methods[n % methods.len()]);
         if let Some(only) = only {
@@ -336,29 +370,43 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
             slowest = (te, n);
         }
         let t1 = std::time::Instant::now();
-        let (r, tol) = std::panic::catch_unwind(|| reference(&sys, &x, y))
-            .unwrap_or_else(|_| panic!("system {n} at {x:?}:\n{}", write_fis(&sys)));
-        reference_total += t1.elapsed().as_secs_f64();
+        // A reference that fails (its quadrature budget spent,
+        // continuous::SIMPSON_BUDGET) is a failure of this test, reported
+        // with the system's seed and index and written out; the run goes on
+        // so that one run finds them all.
+        let outcome = std::panic::catch_unwind(|| reference(&sys, &x, y));
+        let tr = t1.elapsed().as_secs_f64();
+        reference_total += tr;
+        if progress {
+            eprintln!(
+                "seed {seed} system {n}: engine {:.1} us, reference {:.1} ms, {:.0} s in",
+                1e6 * te,
+                1e3 * tr,
+                start.elapsed().as_secs_f64()
+            );
+        }
+        let Ok((r, tol)) = outcome else {
+            reference_failures += 1;
+            failures += 1;
+            dump(seed, n, &x, y, f64::NAN, f64::NAN, &sys);
+            eprintln!(
+                "FAIL seed {seed} system {n}: the reference failed at {x:?}\n{}",
+                write_fis(&sys)
+            );
+            continue;
+        };
         if tol == f64::INFINITY {
-            // The maximum set is fixed by rounding (continuous::MaxSet::flat_to_rounding):
-            // counted, not compared.
+            // The maximum set is fixed by rounding (continuous::MaxSet::flat_to_rounding,
+            // mom_rounding): counted by reason, not compared.
             flat += 1;
+            *reasons.entry(REASON.get()).or_default() += 1;
             continue;
         }
         let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
         let err = (y - r).abs() / w;
         if err.is_nan() || err > tol {
             failures += 1;
-            if let Ok(dir) = std::env::var("SPW_FUZZY_DUMP") {
-                let _ = std::fs::create_dir_all(&dir);
-                let _ = std::fs::write(
-                    format!("{dir}/s{seed}_{n}.fis"),
-                    format!(
-                        "% at {x:?}: exact {y}, reference {r}, err {err:e}\n{}",
-                        write_fis(&sys)
-                    ),
-                );
-            }
+            dump(seed, n, &x, y, r, err, &sys);
             eprintln!("FAIL seed {seed} system {n} err {err:.3e} exact {y} ref {r}");
         }
         if err.is_nan() || err > worst.0 {
@@ -372,7 +420,8 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
         }
     }
     eprintln!(
-        "seed {seed}: {failures} of {count} failed ({flat} not compared: flat to rounding); \
+        "seed {seed}: {failures} of {count} failed ({reference_failures} of them in the reference; \
+         {flat} not compared, decided by rounding: {reasons:?}); \
          largest error {:.3e}; exact evaluation {:.1} us mean, slowest {:.1} us (system {}); \
          reference {:.1} ms mean",
         worst.0,
@@ -407,4 +456,174 @@ fn exact_mom_on_random_systems() {
 #[test]
 fn exact_som_and_lom_on_random_systems() {
     check(4, 300, &[DefuzzMethod::Som, DefuzzMethod::Lom]);
+}
+
+/// One system the 10,000-system runs turned up, read from `cases/`: exact
+/// mode against the reference, with the tolerance of its method.
+fn regression(fis: &str, x: &[f64]) {
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(x)
+        .unwrap()[0];
+    let (r, tol) = reference(&sys, x, y);
+    let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
+    let err = (y - r).abs() / w;
+    assert!(err <= tol, "exact {y}, reference {r}: {err:e} > {tol:e}");
+}
+
+/// A NOT zmf summed with a clipped pimf, both rules firing at 1.6e-4 (seed
+/// 2, system 3576): the reference's rounding floor was `eps` times the
+/// level, below the rounding of `1 - zmf` (`eps` whatever the level), and
+/// its Simpson rule spent its whole budget (before the budget: hung for
+/// hours) instead of accepting the stretch.
+#[test]
+fn reference_floor_of_a_not_term_below_its_level() {
+    regression(
+        include_str!("cases/not_zmf_below_its_level_bisector.fis"),
+        &[2.4484348271105825, -7.767754216922421],
+    );
+}
+
+/// The same floor with a dsigmf (the difference of two sigmoids near 1)
+/// under min implication at levels below 1 (seed 1, system 624, centroid).
+#[test]
+fn reference_floor_of_a_dsigmf_below_its_level() {
+    regression(
+        include_str!("cases/dsigmf_below_its_level_centroid.fis"),
+        &[11.84200331585472],
+    );
+}
+
+/// Every system in `cases/` (and, with `SPW_FUZZY_RECHECK=DIR`, the
+/// systems a run wrote out there, `SPW_FUZZY_DUMP`) against the reference
+/// at the input on its first line: `SPW_FUZZY_RECHECK=DIR cargo test
+/// --release --test suite recheck -- --nocapture` prints each one's error
+/// and tolerance, or why it is not compared, and fails if any is over.
+#[test]
+fn recheck_cases() {
+    let dir = std::env::var("SPW_FUZZY_RECHECK").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/suite/fuzzy/cases").to_string()
+    });
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "fis"))
+        .collect();
+    names.sort();
+    let mut over = 0;
+    for path in names {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let first = text.lines().next().unwrap();
+        let x: Vec<f64> = first[first.find('[').unwrap() + 1..first.find(']').unwrap()]
+            .split(',')
+            .map(|v| v.trim().parse().unwrap())
+            .collect();
+        let sys = spw::fuzzy::read_fis(&text).unwrap();
+        let y = CompiledSystem::new(&sys, Resolution::Exact)
+            .unwrap()
+            .eval(&x)
+            .unwrap()[0];
+        let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
+        match std::panic::catch_unwind(|| reference(&sys, &x, y)) {
+            Ok((r, tol)) => {
+                let err = (y - r).abs() / w;
+                let verdict = if tol == f64::INFINITY {
+                    REASON.get()
+                } else if err <= tol {
+                    "ok"
+                } else {
+                    over += 1;
+                    if std::env::var_os("SPW_FUZZY_VERBOSE").is_some() {
+                        let w = continuous::firing(&sys, &x);
+                        let agg = continuous::Aggregate::new(&sys, 0, &w);
+                        eprintln!("firing {w:?}\nreference {:?}", agg.max_set());
+                    }
+                    "OVER"
+                };
+                eprintln!(
+                    "{}: {verdict} err {err:.3e} exact {y} ref {r}",
+                    path.display()
+                );
+            }
+            Err(_) => {
+                over += 1;
+                eprintln!("{}: REFERENCE FAILED", path.display());
+            }
+        }
+    }
+    assert_eq!(over, 0, "{over} systems over their tolerance");
+}
+
+/// mom where the maximum is the peak of a dsigmf at a cell bound and the
+/// stretch beside it is short (0.0096): the maximiser's golden section,
+/// comparing values equal to rounding, stopped 3e-8 inside, and that point
+/// counted beside the bound (a guard 1e-6 of the stretch long missed it):
+/// 1.3e-9 of the range off. Points closer than 1e-7 of the range are now
+/// one maximum, placed exactly where the two are equal to rounding.
+#[test]
+fn exact_mom_counted_a_second_point_beside_a_short_stretch_end() {
+    regression(
+        include_str!("cases/mom_second_point_beside_a_short_stretch_end.fis"),
+        &[7.757407694398403, -4.675205065853405],
+    );
+}
+
+/// mom where another term's tail moves the maximum of a probor 1.3e-6 off
+/// a gaussmf's centre (a cell bound): the centre reaches the height within
+/// `TIE H`, and the guard that dropped a maximum near a reaching end kept
+/// the centre instead of the maximum (8e-8 of the range).
+#[test]
+fn exact_mom_took_a_gaussmf_centre_for_the_maximum_beside_it() {
+    regression(
+        include_str!("cases/mom_maximum_a_hair_from_a_gaussmf_centre.fis"),
+        &[-3.377045081648286],
+    );
+}
+
+/// The reference: the supremum of a sum at the step of an smf with
+/// `a >= b` under NOT is the step (approached, not reached); its stencils
+/// read the aggregate at the step itself and placed a maximum 3.8e-6
+/// inside (2.7e-7 of the range).
+#[test]
+fn reference_supremum_at_a_step_under_not() {
+    regression(
+        include_str!("cases/mom_supremum_at_a_step_under_not.fis"),
+        &[-2.242202779433062, -4.645533225983645],
+    );
+}
+
+/// The reference: beside a gbellmf's cusp (b < 1) its five-point stencil
+/// placed the maximum 1.3e-7 off; mpmath puts it at -0.592040555288361,
+/// exact mode at -0.5920405553100101.
+#[test]
+fn reference_maximum_beside_a_gbellmf_cusp() {
+    let fis = include_str!("cases/som_maximum_beside_a_gbellmf_cusp.fis");
+    regression(fis, &[-0.48763659586448904]);
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(&[-0.48763659586448904])
+        .unwrap()[0];
+    assert!((y - -0.592_040_555_288_361).abs() < 1e-10, "{y}");
+}
+
+/// A gaussmf clipped at `1 - 2^-53`, one unit below its peak: where its
+/// plateau (1.5e-8 wide) ends is decided by the rounding of `exp` near 1,
+/// and the reference counts the system without comparing it; the plateau
+/// is symmetric about the centre, so mom is the centre, which exact mode
+/// gives.
+#[test]
+fn a_plateau_placed_by_rounding_is_counted_not_compared() {
+    let fis = include_str!("cases/mom_gaussmf_clipped_one_unit_below_its_peak.fis");
+    let x = [1.5890845187230855, 3.6356309766846477];
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(&x)
+        .unwrap()[0];
+    let (_, tol) = reference(&sys, &x, y);
+    assert_eq!(tol, f64::INFINITY);
+    assert_eq!(REASON.get(), "a plateau end placed by rounding");
+    assert!((y - -3.605944217464918).abs() < 1e-12, "{y}");
 }
