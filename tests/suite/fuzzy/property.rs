@@ -334,6 +334,10 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
         .unwrap_or(count);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut worst = (0.0, String::new());
+    let mut worst_at = 0;
+    // The issue's bound is 1e-9 of the range; systems compared at the looser
+    // NUMERIC_MAX_TOL (numerically located maxima) may exceed it: counted.
+    let mut over_1e9 = Vec::new();
     let mut failures = 0;
     let mut flat = 0;
     // Timing: exact mode must have bounded work, so the slowest evaluation
@@ -409,7 +413,11 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
             dump(seed, n, &x, y, r, err, &sys);
             eprintln!("FAIL seed {seed} system {n} err {err:.3e} exact {y} ref {r}");
         }
+        if err > 1e-9 {
+            over_1e9.push(n);
+        }
         if err.is_nan() || err > worst.0 {
+            worst_at = n;
             worst = (
                 err,
                 format!(
@@ -422,7 +430,8 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     eprintln!(
         "seed {seed}: {failures} of {count} failed ({reference_failures} of them in the reference; \
          {flat} not compared, decided by rounding: {reasons:?}); \
-         largest error {:.3e}; exact evaluation {:.1} us mean, slowest {:.1} us (system {}); \
+         largest error {:.3e} (system {worst_at}; over 1e-9 of the range: {over_1e9:?}); \
+         exact evaluation {:.1} us mean, slowest {:.1} us (system {}); \
          reference {:.1} ms mean",
         worst.0,
         1e6 * engine_total / count as f64,
