@@ -33,6 +33,13 @@ impl SlotShape {
         let m = self.shape.eval(x);
         if self.negated { 1.0 - m } else { m }
     }
+
+    /// The derivative of [`SlotShape::membership`] where it is smooth.
+    #[inline]
+    fn slope(&self, x: f64) -> f64 {
+        let d = self.shape.slope(x);
+        if self.negated { -d } else { d }
+    }
 }
 
 /// A slot's piece inside one cell.
@@ -226,11 +233,19 @@ trait Visitor {
     fn poly_sum(&mut self, u: f64, v: f64, q: &Poly, _parts: &[Poly]) {
         self.poly(u, v, q);
     }
-    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64);
+    /// A segment on which the aggregated set is `f`, smooth, with derivative
+    /// `slope` (from the formulas: what places a smooth maximum to rounding).
+    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64, slope: &dyn Fn(f64) -> f64);
     /// A smooth segment known to be monotone (one piece of one term): its
     /// extremes are its ends.
-    fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
-        self.smooth(u, v, f);
+    fn smooth_monotone(
+        &mut self,
+        u: f64,
+        v: f64,
+        f: &dyn Fn(f64) -> f64,
+        slope: &dyn Fn(f64) -> f64,
+    ) {
+        self.smooth(u, v, f, slope);
     }
 }
 
@@ -408,7 +423,8 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     let t = &s.terms[0];
                     let shape = &out.slots[t.slot as usize];
                     let f = |x: f64| out.imp.apply(t.level, shape.membership(x));
-                    visit.smooth_monotone(a, b, &f);
+                    let slope = |x: f64| imp_slope(out.imp, t.level, shape, x);
+                    visit.smooth_monotone(a, b, &f, &slope);
                 }
                 // A sum or probor of smooth functions is smooth on [a, b].
                 AggMethod::Sum | AggMethod::Probor => {
@@ -421,10 +437,37 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                         }
                         acc
                     };
-                    visit.smooth(a, b, &f);
+                    // The fold above differentiated: sum adds the slopes,
+                    // probor's a + y - a y has slope a' (1 - y) + y' (1 - a).
+                    let slope = |x: f64| {
+                        let (mut acc, mut d) = (0.0, 0.0);
+                        for t in terms {
+                            let shape = &out.slots[t.slot as usize];
+                            let y = out.imp.apply(t.level, shape.membership(x));
+                            let dy = imp_slope(out.imp, t.level, shape, x);
+                            d = match out.agg {
+                                AggMethod::Probor => d * (1.0 - y) + dy * (1.0 - acc),
+                                _ => d + dy,
+                            };
+                            acc = out.agg.apply(acc, y);
+                        }
+                        d
+                    };
+                    visit.smooth(a, b, &f, &slope);
                 }
             }
         }
+    }
+}
+
+/// The slope of a rule output `imp(level, mu(x))` where it is smooth: under
+/// min implication the stretch is either clipped throughout (slope 0) or not.
+#[inline]
+fn imp_slope(imp: ImpMethod, level: f64, shape: &SlotShape, x: f64) -> f64 {
+    match imp {
+        ImpMethod::Min if shape.membership(x) >= level => 0.0,
+        ImpMethod::Min => shape.slope(x),
+        ImpMethod::Prod => level * shape.slope(x),
     }
 }
 
@@ -509,7 +552,9 @@ fn mixed_envelope<V: Visitor>(
                 Stretch::Smooth { slot, scale } => {
                     let shape = &slots[*slot as usize];
                     let scale = *scale;
-                    visit.smooth_monotone(x0, x1, &|x| scale * shape.membership(x));
+                    visit.smooth_monotone(x0, x1, &|x| scale * shape.membership(x), &|x| {
+                        scale * shape.slope(x)
+                    });
                 }
             }
             x0 = x1;
@@ -771,7 +816,7 @@ impl Visitor for Moments {
         self.area += a;
         self.first += m;
     }
-    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64, _slope: &dyn Fn(f64) -> f64) {
         let (a, m) = quadrature::moments(f, u, v);
         self.area += a;
         self.first += m;
@@ -819,7 +864,7 @@ impl Visitor for Bisector {
         let (a, _) = p.moments(u, v);
         self.find(u, v, a, &|x| p.area(u, x));
     }
-    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64, _slope: &dyn Fn(f64) -> f64) {
         if self.result.is_some() {
             return;
         }
@@ -910,10 +955,16 @@ impl Visitor for Top {
             self.best = self.best.max(sum_at(parts, x));
         }
     }
-    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
-        self.best = self.best.max(quadrature::maximise(f, u, v).0);
+    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64, slope: &dyn Fn(f64) -> f64) {
+        self.best = self.best.max(quadrature::maximise(f, slope, u, v).0);
     }
-    fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+    fn smooth_monotone(
+        &mut self,
+        u: f64,
+        v: f64,
+        f: &dyn Fn(f64) -> f64,
+        _slope: &dyn Fn(f64) -> f64,
+    ) {
         self.best = self.best.max(f(u)).max(f(v));
     }
 }
@@ -1091,7 +1142,13 @@ impl Visitor for MaxSet {
             }
         }
     }
-    fn smooth_monotone(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+    fn smooth_monotone(
+        &mut self,
+        u: f64,
+        v: f64,
+        f: &dyn Fn(f64) -> f64,
+        _slope: &dyn Fn(f64) -> f64,
+    ) {
         for x in [u, v] {
             let y = f(x);
             if self.reaches(y) {
@@ -1099,13 +1156,13 @@ impl Visitor for MaxSet {
             }
         }
     }
-    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64) {
+    fn smooth(&mut self, u: f64, v: f64, f: &dyn Fn(f64) -> f64, slope: &dyn Fn(f64) -> f64) {
         // A maximum at an end is also found by the search a hair inside,
         // equal to rounding (within 1e-8 of an end where the slope is zero
         // the values differ only by rounding): `point` merges the two into
         // the end; it counted as a second maximum wherever the stretch was
         // short (mom 1.3e-9 of the range off, 10,000-system runs).
-        let (y, at) = quadrature::maximise(f, u, v);
+        let (y, at) = quadrature::maximise(f, slope, u, v);
         for (y, x, located) in [
             (f(u), u, false),
             (y, at, at > u && at < v),

@@ -388,6 +388,104 @@ impl Shape {
         }
     }
 
+    /// The derivative of [`Shape::eval`] at `x` where the shape is smooth
+    /// (at a break point, one side's; 0 at a gbellmf's centre). Exact mode
+    /// places a smooth maximum of a sum or probor of outputs by its sign,
+    /// to rounding (the sign of a difference of values places it only to
+    /// about `eps / h` of the scale).
+    pub(crate) fn slope(&self, x: f64) -> f64 {
+        // (value, slope) of a Gaussian flank and of a sigmoid.
+        let gauss = |sigma: f64, c: f64| {
+            let y = (-(x - c) * (x - c) / (2.0 * sigma * sigma)).exp();
+            (y, -y * (x - c) / (sigma * sigma))
+        };
+        let sigmoid = |a: f64, c: f64| {
+            let s = sig(a, c, x);
+            (s, a * s * (1.0 - s))
+        };
+        let s_z = |a: f64, b: f64, rising: bool| {
+            let (y, d) = if rising {
+                (smf(a, b, x), smf_slope(a, b, x))
+            } else {
+                (zmf(a, b, x), zmf_slope(a, b, x))
+            };
+            // a >= b is a step: flat on either side.
+            (y, if a < b { d } else { 0.0 })
+        };
+        match *self {
+            Shape::Trimf { a, b, c } => {
+                if a < x && x < b {
+                    1.0 / (b - a)
+                } else if b < x && x < c {
+                    -1.0 / (c - b)
+                } else {
+                    0.0
+                }
+            }
+            Shape::Trapmf { a, b, c, d } => {
+                let (y1, d1) = if x >= b {
+                    (1.0, 0.0)
+                } else if x < a {
+                    (0.0, 0.0)
+                } else {
+                    ((x - a) / (b - a), 1.0 / (b - a))
+                };
+                let (y2, d2) = if x <= c {
+                    (1.0, 0.0)
+                } else if x > d {
+                    (0.0, 0.0)
+                } else {
+                    ((d - x) / (d - c), -1.0 / (d - c))
+                };
+                if y1 <= y2 { d1 } else { d2 }
+            }
+            Shape::Gaussmf { sigma, c } => gauss(sigma, c).1,
+            Shape::Gauss2mf {
+                sigma1,
+                c1,
+                sigma2,
+                c2,
+            } => {
+                let (y1, d1) = if x <= c1 {
+                    gauss(sigma1, c1)
+                } else {
+                    (1.0, 0.0)
+                };
+                let (y2, d2) = if x >= c2 {
+                    gauss(sigma2, c2)
+                } else {
+                    (1.0, 0.0)
+                };
+                d1 * y2 + y1 * d2
+            }
+            Shape::Gbellmf { a, b, c } => {
+                // y = 1 / (1 + t^b), t = ((x - c) / a)^2: dy/dx = -y^2 b t^(b-1) 2 (x - c) / a^2.
+                let u = (x - c) / a;
+                let t = u * u;
+                if t == 0.0 {
+                    return 0.0;
+                }
+                let y = 1.0 / (1.0 + t.powf(b));
+                -y * y * b * t.powf(b - 1.0) * 2.0 * u / a
+            }
+            Shape::Sigmf { a, c } => sigmoid(a, c).1,
+            Shape::Dsigmf { a1, c1, a2, c2 } => {
+                let ((s1, d1), (s2, d2)) = (sigmoid(a1, c1), sigmoid(a2, c2));
+                if s1 >= s2 { d1 - d2 } else { d2 - d1 }
+            }
+            Shape::Psigmf { a1, c1, a2, c2 } => {
+                let ((s1, d1), (s2, d2)) = (sigmoid(a1, c1), sigmoid(a2, c2));
+                d1 * s2 + s1 * d2
+            }
+            Shape::Zmf { a, b } => s_z(a, b, false).1,
+            Shape::Smf { a, b } => s_z(a, b, true).1,
+            Shape::Pimf { a, b, c, d } => {
+                let ((s, ds), (z, dz)) = (s_z(a, b, true), s_z(c, d, false));
+                ds * z + s * dz
+            }
+        }
+    }
+
     /// The degree of membership of `x`, exactly as MATLAB computes it
     /// (no clipping of `x` to any range).
     #[inline]
@@ -733,6 +831,51 @@ mod tests {
 
     fn s(name: &str, p: &[f64]) -> Shape {
         Shape::from_matlab(name, p).unwrap()
+    }
+
+    #[test]
+    fn slope_is_the_derivative_of_the_formula() {
+        // Central differences (h = 1e-6: error about 1e-10 here) between
+        // the break points, where every shape is smooth; with the breaks'
+        // own neighbourhoods left out.
+        let shapes = [
+            s("trimf", &[-1.0, 0.5, 2.0]),
+            s("trapmf", &[-2.0, -1.0, 1.0, 3.0]),
+            s("trapmf", &[-2.0, 1.0, -1.0, 3.0]),
+            s("gaussmf", &[0.8, 0.3]),
+            s("gauss2mf", &[0.5, -1.0, 0.7, 1.0]),
+            s("gauss2mf", &[0.5, 1.0, 0.7, -1.0]),
+            s("gbellmf", &[1.5, 2.1, 0.4]),
+            s("gbellmf", &[-0.7, 0.6, -0.2]),
+            s("sigmf", &[3.0, 0.5]),
+            s("sigmf", &[-2.0, -1.0]),
+            s("dsigmf", &[5.0, -1.0, 2.0, 1.5]),
+            s("psigmf", &[4.0, -1.0, -3.0, 2.0]),
+            s("zmf", &[-1.0, 2.0]),
+            s("smf", &[-1.0, 2.0]),
+            s("smf", &[1.0, -1.0]),
+            s("pimf", &[-3.0, -1.0, 1.0, 3.0]),
+            s("pimf", &[-3.0, 1.0, -1.0, 3.0]),
+        ];
+        let h = 1e-6;
+        for sh in shapes {
+            let mut breaks: Vec<f64> = sh.breaks().as_slice().to_vec();
+            if let Shape::Dsigmf { a1, c1, a2, c2 } = sh {
+                breaks.push((a1 * c1 - a2 * c2) / (a1 - a2)); // |s1 - s2|'s kink
+            }
+            for i in 0..=2000 {
+                let x = -5.0 + 10.0 * i as f64 / 2000.0 + 1e-3;
+                if breaks.iter().any(|b| (x - b).abs() < 1e-4) {
+                    continue;
+                }
+                let fd = (sh.eval(x + h) - sh.eval(x - h)) / (2.0 * h);
+                let d = sh.slope(x);
+                assert!(
+                    (fd - d).abs() <= 1e-7 * (1.0 + d.abs()),
+                    "{sh:?} at {x}: slope {d}, central difference {fd}"
+                );
+            }
+        }
     }
 
     #[test]

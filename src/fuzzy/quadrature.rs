@@ -100,8 +100,14 @@ fn adapt(f: &dyn Fn(f64) -> f64, a: f64, b: f64, depth: u32) -> [f64; 2] {
 }
 
 /// The largest value of a piecewise-smooth `f` on `[a, b]` and its position:
-/// a 33-point scan refined by golden-section search around the best point.
-pub(crate) fn maximise(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+/// a 33-point scan refined by golden-section search around the best point,
+/// then by bisection on the sign of `slope`, the derivative of `f`.
+pub(crate) fn maximise(
+    f: &dyn Fn(f64) -> f64,
+    slope: &dyn Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+) -> (f64, f64) {
     const K: usize = 32;
     let at = |i: usize| {
         if i == K {
@@ -149,7 +155,41 @@ pub(crate) fn maximise(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
         }
     }
     // Comparing values places a smooth maximum only to about sqrt(eps) of
-    // the scale; the sign of a central difference places it to about eps / h.
+    // the scale; the sign of the derivative places it to the rounding of the
+    // derivative. The sign of a central difference, which did this before,
+    // places it to about eps / h, and its truncation error (h^2 / 6 times
+    // the third derivative over the second) put a maximum beside a
+    // gbellmf's flat top (b = 2.1, where that ratio is 1,500) 1e-8 off
+    // (3.8e-9 of the range; 10,000-system runs, checked with mpmath).
+    let h = 1e-6 * (1.0 + best.1.abs());
+    let (l, r) = ((best.1 - 1e3 * h).max(a), (best.1 + 1e3 * h).min(b));
+    if l < r && slope(l) > 0.0 && slope(r) < 0.0 {
+        let (mut l, mut r) = (l, r);
+        for _ in 0..100 {
+            let m = 0.5 * (l + r);
+            if m == l || m == r {
+                break;
+            }
+            let d = slope(m);
+            if d == 0.0 {
+                (l, r) = (m, m);
+                break;
+            }
+            if d > 0.0 {
+                l = m;
+            } else {
+                r = m;
+            }
+        }
+        let m = 0.5 * (l + r);
+        let y = f(m);
+        if y >= best.0 - 1e-15 {
+            return (y.max(best.0), m);
+        }
+    }
+    // Where the derivative does not change sign across the bracket (a
+    // maximum at a cusp, or flat to rounding): the sign of a central
+    // difference.
     // The bracket is cut to the stretch: a maximum near one of its ends (a
     // falling quadratic starting flat beside a rising curve, issue 14) was
     // left at the golden-section estimate, 1e-8 of the scale off.
@@ -222,7 +262,8 @@ mod tests {
     #[test]
     fn maximiser_finds_a_peak() {
         let f = |x: f64| (-(x - 0.123_456).powi(2) * 40.0).exp();
-        let (v, x) = maximise(&f, -2.0, 3.0);
-        assert!((x - 0.123_456).abs() < 1e-7 && (v - 1.0).abs() < 1e-13);
+        let d = |x: f64| -80.0 * (x - 0.123_456) * f(x);
+        let (v, x) = maximise(&f, &d, -2.0, 3.0);
+        assert!((x - 0.123_456).abs() < 1e-15 && (v - 1.0).abs() < 1e-13);
     }
 }

@@ -117,6 +117,101 @@ pub fn mf(name: &str, p: &[f64], x: f64) -> f64 {
     }
 }
 
+/// The slope of MATLAB's membership function `name` at `x` where it is
+/// smooth, differentiated by hand from the formulas of [`mf`] (0 at a
+/// gbellmf's centre, where it is a cusp for `b < 1/2`: never inside a
+/// stretch, whose ends hold every centre).
+pub fn mf_slope(name: &str, p: &[f64], x: f64) -> f64 {
+    let gauss = |s: f64, c: f64| {
+        let y = (-(x - c).powi(2) / (2.0 * s * s)).exp();
+        (y, -y * (x - c) / (s * s))
+    };
+    let sig_d = |a: f64, c: f64| {
+        let s = sig(a, c, x);
+        (s, a * s * (1.0 - s))
+    };
+    match name {
+        "trimf" => {
+            let (a, b, c) = (p[0], p[1], p[2]);
+            if x > a && x < b {
+                1.0 / (b - a)
+            } else if x > b && x < c {
+                -1.0 / (c - b)
+            } else {
+                0.0
+            }
+        }
+        "trapmf" => {
+            let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
+            let (y1, d1) = if x >= b {
+                (1.0, 0.0)
+            } else if x >= a {
+                ((x - a) / (b - a), 1.0 / (b - a))
+            } else {
+                (0.0, 0.0)
+            };
+            let (y2, d2) = if x <= c {
+                (1.0, 0.0)
+            } else if x <= d {
+                ((d - x) / (d - c), -1.0 / (d - c))
+            } else {
+                (0.0, 0.0)
+            };
+            if y1 <= y2 { d1 } else { d2 }
+        }
+        "gaussmf" => gauss(p[0], p[1]).1,
+        "gauss2mf" => {
+            let (y1, d1) = if x <= p[1] {
+                gauss(p[0], p[1])
+            } else {
+                (1.0, 0.0)
+            };
+            let (y2, d2) = if x >= p[3] {
+                gauss(p[2], p[3])
+            } else {
+                (1.0, 0.0)
+            };
+            d1 * y2 + y1 * d2
+        }
+        "gbellmf" => {
+            let (a, b, c) = (p[0], p[1], p[2]);
+            let t = ((x - c) / a).abs();
+            if t == 0.0 {
+                return 0.0;
+            }
+            let y = 1.0 / (1.0 + t.powf(2.0 * b));
+            // t = |x - c| / |a|, so dt/dx = sign(x - c) / |a|.
+            -y * y * 2.0 * b * t.powf(2.0 * b - 1.0) * (x - c).signum() / a.abs()
+        }
+        "sigmf" => sig_d(p[0], p[1]).1,
+        "dsigmf" => {
+            let ((s1, d1), (s2, d2)) = (sig_d(p[0], p[1]), sig_d(p[2], p[3]));
+            (s1 - s2).signum() * (d1 - d2)
+        }
+        "psigmf" => {
+            let ((s1, d1), (s2, d2)) = (sig_d(p[0], p[1]), sig_d(p[2], p[3]));
+            d1 * s2 + s1 * d2
+        }
+        "smf" if p[0] < p[1] => smf_slope(p[0], p[1], x),
+        "zmf" if p[0] < p[1] => -smf_slope(p[0], p[1], x),
+        "smf" | "zmf" => 0.0,
+        "pimf" => {
+            let (s, ds) = if p[0] < p[1] {
+                (smf(p[0], p[1], x), smf_slope(p[0], p[1], x))
+            } else {
+                (smf(p[0], p[1], x), 0.0)
+            };
+            let (z, dz) = if p[2] < p[3] {
+                (zmf(p[2], p[3], x), -smf_slope(p[2], p[3], x))
+            } else {
+                (zmf(p[2], p[3], x), 0.0)
+            };
+            ds * z + s * dz
+        }
+        _ => panic!("not a shape: {name}"),
+    }
+}
+
 /// Where term `name` with parameters `p` is not smooth (kinks, jumps and
 /// changes of formula), derived from the formulas above.
 fn kinks(name: &str, p: &[f64]) -> Vec<f64> {
@@ -259,6 +354,35 @@ impl Aggregate {
             };
         }
         acc
+    }
+
+    /// The aggregate's slope at `y` inside a stretch on which it is smooth
+    /// (every rule output clipped throughout or not at all): [`Aggregate::at`]
+    /// differentiated term by term.
+    pub fn slope(&self, y: f64) -> f64 {
+        let (mut acc, mut dacc) = (0.0, 0.0);
+        for r in &self.rules {
+            let m = r.membership(y);
+            let dm = mf_slope(r.name, &r.params, y);
+            let dm = if r.negated { -dm } else { dm };
+            let (v, dv) = if self.min_imp {
+                if m < r.w { (m, dm) } else { (r.w, 0.0) }
+            } else {
+                (r.w * m, r.w * dm)
+            };
+            (acc, dacc) = match self.agg {
+                "max" => {
+                    if v > acc {
+                        (v, dv)
+                    } else {
+                        (acc, dacc)
+                    }
+                }
+                "sum" => (acc + v, dacc + dv),
+                _ => (acc + v - acc * v, dacc * (1.0 - v) + dv * (1.0 - acc)),
+            };
+        }
+        dacc
     }
 
     /// The points of `(lo, hi)` where the aggregate may not be smooth.
@@ -788,6 +912,19 @@ impl Aggregate {
             let left = if i == 0 { f64::NEG_INFINITY } else { y[i - 1] };
             let right = if i == N { f64::NEG_INFINITY } else { y[i + 1] };
             if y[i] >= left && y[i] >= right {
+                // The sign of the slope from the formulas (mf_slope) places
+                // a smooth maximum to rounding of the slope, about eps of
+                // the scale; the differences of values below do it only to
+                // about eps / h (they placed maxima 8.5e-9 of the range off
+                // where the engine was 4.3e-10 off, mpmath). They remain for
+                // where the slope does not change sign across the samples'
+                // bracket (a maximum at a cusp or flat to rounding).
+                let d = |t: f64| self.slope(t.clamp(ui, vi));
+                let (l, r) = (x(i.saturating_sub(1)).max(ui), x((i + 1).min(N)).min(vi));
+                if l < r && d(l) > 0.0 && d(r) < 0.0 {
+                    found.push(bisect_sign(&|t| -d(t), l, r, true));
+                    continue;
+                }
                 // The sign of a five-point slope (error of order h^4, so h
                 // can be large enough that rounding does not blur it), then
                 // of a central difference where the maximum is too near a

@@ -13,7 +13,8 @@
 //! with the area to its left equal to half the total to 1e-12 of it; mom,
 //! som and lom within 1e-10 of the range of the maximum set located from
 //! the terms' parameters (plateaus where every rule output is constant by
-//! its formula, analytic and located peaks; docs/fuzzy.md, "Exact").
+//! its formula, analytic and located peaks; docs/fuzzy.md, "Exact"), 1e-9
+//! where a smooth sum's maximum is located by the sign of its derivative.
 //! 300 systems each by default; `SPW_FUZZY_COUNT=10000` runs more, and
 //! `SPW_FUZZY_DUMP=DIR` writes each failing system as a .fis file. The
 //! summary line of each test gives the largest error and the mean and
@@ -306,11 +307,13 @@ const BISECTOR_TOL: f64 = 1e-10;
 /// crossings of two rule outputs, located by both to rounding.
 const MAX_TOL: f64 = 1e-10;
 /// mom, som and lom where the maximum is a smooth sum's or probor's, found
-/// numerically by both (33-point scan, golden section and a central
-/// difference in the engine; 64-point scan and five- and three-point
-/// slopes here): each places it to about 1e-9 of the range (largest
-/// difference seen 1.2e-9; mpmath sided with the engine where checked).
-const NUMERIC_MAX_TOL: f64 = 1e-8;
+/// numerically by both (a 33-point scan, golden section and bisection on
+/// the sign of the derivative in the engine; a 64-point scan and bisection
+/// on the sign of the derivative here, `continuous::mf_slope`, written
+/// again from the formulas): the issue's 1e-9 of the range (largest
+/// difference seen at 10,000 systems 2.3e-10). Before both used the
+/// derivative, differences of values placed maxima to only about 1e-8.
+const NUMERIC_MAX_TOL: f64 = 1e-9;
 
 /// Writes a failing system to `SPW_FUZZY_DUMP/s{seed}_{n}.fis` when set.
 fn dump(seed: u64, n: usize, x: &[f64], y: f64, r: f64, err: f64, sys: &FuzzySystem) {
@@ -335,9 +338,6 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut worst = (0.0, String::new());
     let mut worst_at = 0;
-    // The issue's bound is 1e-9 of the range; systems compared at the looser
-    // NUMERIC_MAX_TOL (numerically located maxima) may exceed it: counted.
-    let mut over_1e9 = Vec::new();
     let mut failures = 0;
     let mut flat = 0;
     // Timing: exact mode must have bounded work, so the slowest evaluation
@@ -413,9 +413,6 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
             dump(seed, n, &x, y, r, err, &sys);
             eprintln!("FAIL seed {seed} system {n} err {err:.3e} exact {y} ref {r}");
         }
-        if err > 1e-9 {
-            over_1e9.push(n);
-        }
         if err.is_nan() || err > worst.0 {
             worst_at = n;
             worst = (
@@ -430,7 +427,7 @@ fn check(seed: u64, count: usize, methods: &[DefuzzMethod]) {
     eprintln!(
         "seed {seed}: {failures} of {count} failed ({reference_failures} of them in the reference; \
          {flat} not compared, decided by rounding: {reasons:?}); \
-         largest error {:.3e} (system {worst_at}; over 1e-9 of the range: {over_1e9:?}); \
+         largest error {:.3e} (system {worst_at}); \
          exact evaluation {:.1} us mean, slowest {:.1} us (system {}); \
          reference {:.1} ms mean",
         worst.0,
@@ -617,6 +614,25 @@ fn reference_maximum_beside_a_gbellmf_cusp() {
     assert!((y - -0.592_040_555_288_361).abs() < 1e-10, "{y}");
 }
 
+/// mom of a probor whose maximum lies 1.6e-3 beside the flat top of a
+/// gbellmf (b = 2.1, where the third derivative is 1,500 times the second):
+/// exact mode placed it by the sign of a central difference (h = 6.6e-6),
+/// whose truncation moved it 1e-8 (3.8e-9 of the range); by the sign of the
+/// derivative now. mpmath (50 digits, the root of the aggregate's
+/// derivative) puts it at -5.61570255885080339.
+#[test]
+fn exact_mom_placed_a_maximum_beside_a_gbellmf_flat_top_by_a_central_difference() {
+    let fis = include_str!("cases/mom_maximum_beside_a_gbellmf_flat_top.fis");
+    let x = [-3.859705299672833, -4.865544173803469];
+    regression(fis, &x);
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(&x)
+        .unwrap()[0];
+    assert!((y - -5.615_702_558_850_804).abs() < 1e-13, "{y}");
+}
+
 /// A gaussmf clipped at `1 - 2^-53`, one unit below its peak: where its
 /// plateau (1.5e-8 wide) ends is decided by the rounding of `exp` near 1,
 /// and the reference counts the system without comparing it; the plateau
@@ -635,4 +651,74 @@ fn a_plateau_placed_by_rounding_is_counted_not_compared() {
     assert_eq!(tol, f64::INFINITY);
     assert_eq!(REASON.get(), "a plateau end placed by rounding");
     assert!((y - -3.605944217464918).abs() < 1e-12, "{y}");
+}
+
+/// The reference's slopes (`continuous::mf_slope`, written by hand from
+/// the formulas) against central differences of the formulas themselves,
+/// for every shape at random points away from kinks: the reference places
+/// smooth maxima of mom, som and lom by the sign of these slopes.
+#[test]
+fn reference_slopes_are_the_formulas_derivatives() {
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let (lo, hi) = (-2.0, 3.0);
+    let h = 1e-6 * (hi - lo);
+    let mut compared = [0usize; 11];
+    for _ in 0..20_000 {
+        let mf = shape(&mut rng, lo, hi, None);
+        let (name, p) = (mf.type_name(), mf.params());
+        let x = lo + (hi - lo) * rng.random::<f64>();
+        let f = |t: f64| continuous::mf(name, &p, t);
+        // Beside a kink the one-sided differences part by far more than
+        // the curvature (at most about 50 here) moves them over h.
+        let (l, r) = ((f(x) - f(x - h)) / h, (f(x + h) - f(x)) / h);
+        if (l - r).abs() > 1e-3 * (1.0 + l.abs().max(r.abs())) {
+            continue;
+        }
+        let c = (f(x + h) - f(x - h)) / (2.0 * h);
+        let d = continuous::mf_slope(name, &p, x);
+        assert!(
+            (c - d).abs() <= 1e-6 * (1.0 + d.abs()),
+            "{name} {p:?} at {x}: slope {d}, central difference {c}"
+        );
+        let names = [
+            "trimf", "trapmf", "gaussmf", "gauss2mf", "gbellmf", "sigmf", "dsigmf", "psigmf",
+            "zmf", "smf", "pimf",
+        ];
+        compared[names.iter().position(|n| *n == name).unwrap()] += 1;
+    }
+    assert!(compared.iter().all(|&n| n > 500), "{compared:?}");
+}
+
+/// The aggregate's slope (`continuous::Aggregate::slope`: the fold of
+/// `Aggregate::at` differentiated, sum and probor under min and product
+/// implication) against central differences of the aggregate on random
+/// systems, at points where it is smooth.
+#[test]
+fn reference_aggregate_slope_is_its_derivative() {
+    let mut rng = ChaCha8Rng::seed_from_u64(78);
+    let mut compared = 0;
+    for n in 0..3000 {
+        let (sys, x) = system(&mut rng, DefuzzMethod::Mom);
+        let w = continuous::firing(&sys, &x);
+        let agg = continuous::Aggregate::new(&sys, 0, &w);
+        let (lo, hi) = (agg.lo, agg.hi);
+        let h = 1e-6 * (hi - lo);
+        for _ in 0..4 {
+            let y = lo + 2.0 * h + (hi - lo - 4.0 * h) * rng.random::<f64>();
+            let f = |t: f64| agg.at(t);
+            let (l, r) = ((f(y) - f(y - h)) / h, (f(y + h) - f(y)) / h);
+            if (l - r).abs() > 1e-3 * (1.0 + l.abs().max(r.abs())) {
+                continue;
+            }
+            let c = (f(y + h) - f(y - h)) / (2.0 * h);
+            let d = agg.slope(y);
+            assert!(
+                (c - d).abs() <= 1e-5 * (1.0 + d.abs()),
+                "system {n} at {x:?}, y = {y}: slope {d}, central difference {c}\n{}",
+                write_fis(&sys)
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 8000, "{compared}");
 }
