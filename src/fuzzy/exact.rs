@@ -1096,6 +1096,18 @@ impl MaxSet {
         y >= self.top - self.tol
     }
 
+    /// A polynomial segment's ends and its maximum between them (`xs`),
+    /// in order, where its value (`eval`) reaches the height.
+    fn poly_points(&mut self, mut xs: [f64; 3], eval: impl Fn(f64) -> f64) {
+        xs.sort_unstable_by(f64::total_cmp);
+        for x in xs {
+            let y = eval(x);
+            if self.reaches(y) {
+                self.point(x, y, false);
+            }
+        }
+    }
+
     fn mean(&self) -> Option<f64> {
         if self.length > 0.0 {
             Some(self.centre_sum / self.length)
@@ -1116,14 +1128,7 @@ impl Visitor for MaxSet {
             return;
         }
         let (_, at) = p.max_on(u, v);
-        let mut xs = [u, at, v];
-        xs.sort_unstable_by(f64::total_cmp);
-        for x in xs {
-            let y = p.eval(x);
-            if self.reaches(y) {
-                self.point(x, y, false);
-            }
-        }
+        self.poly_points([u, at, v], |x| p.eval(x));
     }
     fn poly_sum(&mut self, u: f64, v: f64, q: &Poly, parts: &[Poly]) {
         if q.is_constant() {
@@ -1133,14 +1138,7 @@ impl Visitor for MaxSet {
             return;
         }
         let (_, at) = q.max_on(u, v);
-        let mut xs = [u, at, v];
-        xs.sort_unstable_by(f64::total_cmp);
-        for x in xs {
-            let y = sum_at(parts, x);
-            if self.reaches(y) {
-                self.point(x, y, false);
-            }
-        }
+        self.poly_points([u, at, v], |x| sum_at(parts, x));
     }
     fn smooth_monotone(
         &mut self,

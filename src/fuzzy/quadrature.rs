@@ -163,29 +163,8 @@ pub(crate) fn maximise(
     // (3.8e-9 of the range; 10,000-system runs, checked with mpmath).
     let h = 1e-6 * (1.0 + best.1.abs());
     let (l, r) = ((best.1 - 1e3 * h).max(a), (best.1 + 1e3 * h).min(b));
-    if l < r && slope(l) > 0.0 && slope(r) < 0.0 {
-        let (mut l, mut r) = (l, r);
-        for _ in 0..100 {
-            let m = 0.5 * (l + r);
-            if m == l || m == r {
-                break;
-            }
-            let d = slope(m);
-            if d == 0.0 {
-                (l, r) = (m, m);
-                break;
-            }
-            if d > 0.0 {
-                l = m;
-            } else {
-                r = m;
-            }
-        }
-        let m = 0.5 * (l + r);
-        let y = f(m);
-        if y >= best.0 - 1e-15 {
-            return (y.max(best.0), m);
-        }
+    if let Some(found) = refine(f, slope, l, r, best) {
+        return found;
     }
     // Where the derivative does not change sign across the bracket (a
     // maximum at a cusp, or flat to rounding): the sign of a central
@@ -200,26 +179,38 @@ pub(crate) fn maximise(
     let room = (best.1 - a).min(b - best.1);
     let h = (1e-6 * (1.0 + best.1.abs())).min(0.25 * room);
     let slope = |x: f64| f(x + h) - f(x - h);
-    let (mut l, mut r) = ((best.1 - 1e3 * h).max(a + h), (best.1 + 1e3 * h).min(b - h));
-    if l < r && slope(l) > 0.0 && slope(r) < 0.0 {
-        for _ in 0..100 {
-            let m = 0.5 * (l + r);
-            if m == l || m == r {
-                break;
-            }
-            if slope(m) > 0.0 {
-                l = m;
-            } else {
-                r = m;
-            }
-        }
+    let (l, r) = ((best.1 - 1e3 * h).max(a + h), (best.1 + 1e3 * h).min(b - h));
+    refine(f, &slope, l, r, best).unwrap_or(best)
+}
+
+/// Bisection on the sign of `slope` over `[l, r]` where it falls from
+/// positive at `l` to negative at `r`, and the point found with its value
+/// if that is not below `best`'s (to 1e-15); `None` if the slope does not
+/// bracket a maximum there.
+fn refine(
+    f: &dyn Fn(f64) -> f64,
+    slope: &dyn Fn(f64) -> f64,
+    mut l: f64,
+    mut r: f64,
+    best: (f64, f64),
+) -> Option<(f64, f64)> {
+    if !(l < r && slope(l) > 0.0 && slope(r) < 0.0) {
+        return None;
+    }
+    for _ in 0..100 {
         let m = 0.5 * (l + r);
-        let y = f(m);
-        if y >= best.0 - 1e-15 {
-            best = (y.max(best.0), m);
+        if m == l || m == r {
+            break;
+        }
+        if slope(m) > 0.0 {
+            l = m;
+        } else {
+            r = m;
         }
     }
-    best
+    let m = 0.5 * (l + r);
+    let y = f(m);
+    (y >= best.0 - 1e-15).then_some((y.max(best.0), m))
 }
 
 #[cfg(test)]

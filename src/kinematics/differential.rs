@@ -53,11 +53,7 @@ impl Configuration {
         }
         let (p, p_norm) = mirror_centre(mech, q, &knees)?;
         let rows = knees.map(|s| p - s);
-        let adj_a = Matrix3::from_columns(&[
-            rows[1].cross(&rows[2]),
-            rows[2].cross(&rows[0]),
-            rows[0].cross(&rows[1]),
-        ]);
+        let adj_a = adjugate_of_rows(&rows);
         Ok(Configuration {
             p,
             p_norm,
@@ -119,6 +115,55 @@ pub struct KinematicsData {
     pub omega_jacobian_dot_qd: Vector3<f64>,
 }
 
+/// `adj(A)` from the rows `p - S_i` of `A`, as columns of cross products.
+#[inline(always)]
+fn adjugate_of_rows(rows: &[Vector3<f64>; 3]) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        rows[1].cross(&rows[2]),
+        rows[2].cross(&rows[0]),
+        rows[0].cross(&rows[1]),
+    ])
+}
+
+/// `dJ/dt qd` and `dJ_w/dt qd` at the configuration of the platform centre
+/// `p` (its norm `p_norm`), the knees and their tangents, and `A^{-1}`, for
+/// the joint rates `qd` and the platform's velocities `p_dot`, `omega`
+/// they give. Rates far beyond any machine's (their products overflow) are
+/// refused rather than handed out as infinities.
+#[inline(always)]
+fn velocity_products(
+    mech: &Mechanism,
+    p: &Vector3<f64>,
+    p_norm: f64,
+    (knees, knee_tangents): (&[Vector3<f64>; 3], &[Vector3<f64>; 3]),
+    a_inv: &Matrix3<f64>,
+    (qd, p_dot, omega): (&Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    let legs = mech.legs();
+    // Differentiating (p - S_i) . dp = B_ii dalpha_i once more:
+    // (p - S_i) . ddp = B_ii ddalpha_i + h_i, with
+    // h_i = 2 dalpha_i dp . dS_i + dalpha_i^2 p . d2S_i - |dp|^2 and d2S_i = -(S_i - B_i).
+    let pd2 = p_dot.norm_squared();
+    let h = Vector3::from_fn(|i, _| {
+        let w = qd[i];
+        let d2s = legs[i].base_joint - knees[i];
+        2.0 * w * p_dot.dot(&knee_tangents[i]) + w * w * p.dot(&d2s) - pd2
+    });
+    let jacobian_dot_qd = a_inv * h;
+    // d/dt[(2/|p|) n x dp] with qdd = 0: (2/|p|) n x (dJ qd) - (2 d|p|/dt / |p|) omega.
+    let n = p / p_norm;
+    let p_norm_dot = n.dot(p_dot);
+    let omega_jacobian_dot_qd =
+        (2.0 / p_norm) * n.cross(&jacobian_dot_qd) - (2.0 * p_norm_dot / p_norm) * omega;
+    if !(jacobian_dot_qd.iter().chain(omega_jacobian_dot_qd.iter())).all(|v| v.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "the joint rates qd = [{:e}, {:e}, {:e}] rad/s are too large: the velocity products overflow",
+            qd[0], qd[1], qd[2]
+        )));
+    }
+    Ok((jacobian_dot_qd, omega_jacobian_dot_qd))
+}
+
 impl KinematicsData {
     /// The kinematics at `(q, qd)`, checked against the default singularity limits.
     pub fn compute(mech: &Mechanism, q: &Vector3<f64>, qd: &Vector3<f64>) -> Result<Self> {
@@ -154,17 +199,6 @@ impl KinematicsData {
         // A^{-1} B scales the columns of A^{-1}.
         let jacobian = Matrix3::from_fn(|i, j| a_inv[(i, j)] * b[j]);
         let p_dot = jacobian * qd;
-        let legs = mech.legs();
-        // Differentiating (p - S_i) . dp = B_ii dalpha_i once more:
-        // (p - S_i) . ddp = B_ii ddalpha_i + h_i, with
-        // h_i = 2 dalpha_i dp . dS_i + dalpha_i^2 p . d2S_i - |dp|^2 and d2S_i = -(S_i - B_i).
-        let pd2 = p_dot.norm_squared();
-        let h = Vector3::from_fn(|i, _| {
-            let w = qd[i];
-            let d2s = legs[i].base_joint - knees[i];
-            2.0 * w * p_dot.dot(&knee_tangents[i]) + w * w * p.dot(&d2s) - pd2
-        });
-        let jacobian_dot_qd = a_inv * h;
         let n = p / p_norm;
         let omega_jacobian = Matrix3::from_columns(&[
             n.cross(&jacobian.column(0)),
@@ -172,18 +206,14 @@ impl KinematicsData {
             n.cross(&jacobian.column(2)),
         ]) * (2.0 / p_norm);
         let omega = omega_jacobian * qd;
-        // d/dt[(2/|p|) n x dp] with qdd = 0: (2/|p|) n x (dJ qd) - (2 d|p|/dt / |p|) omega.
-        let p_norm_dot = n.dot(&p_dot);
-        let omega_jacobian_dot_qd =
-            (2.0 / p_norm) * n.cross(&jacobian_dot_qd) - (2.0 * p_norm_dot / p_norm) * omega;
-        // Rates far beyond any machine's overflow |dp|^2: refuse them rather than
-        // hand out infinities.
-        if !(jacobian_dot_qd.iter().chain(omega_jacobian_dot_qd.iter())).all(|v| v.is_finite()) {
-            return Err(Error::Numerical(format!(
-                "the joint rates qd = [{:e}, {:e}, {:e}] rad/s are too large: the velocity products overflow",
-                qd[0], qd[1], qd[2]
-            )));
-        }
+        let (jacobian_dot_qd, omega_jacobian_dot_qd) = velocity_products(
+            mech,
+            &p,
+            p_norm,
+            (&knees, &knee_tangents),
+            &a_inv,
+            (qd, &p_dot, &omega),
+        )?;
         Ok(KinematicsData {
             q: *q,
             qd: *qd,
@@ -202,6 +232,29 @@ impl KinematicsData {
             omega,
             omega_jacobian_dot_qd,
         })
+    }
+
+    /// `dJ/dt qd` at this configuration for the rates `qd` (those it was
+    /// computed at or any others): the value, and the errors, of
+    /// `KinematicsData::compute(mech, &self.q, qd)?.jacobian_dot_qd`, bit
+    /// for bit (the same operations, the overflow check included), without
+    /// the position-level work that `q` alone decides. What the joint image
+    /// of a task-space point needs once `qd` is solved from `J`.
+    pub fn jacobian_dot_qd_at(&self, mech: &Mechanism, qd: &Vector3<f64>) -> Result<Vector3<f64>> {
+        ensure_finite("qd", qd.as_slice())?;
+        let rows = self.knees.map(|s| self.p - s);
+        let adj_a = adjugate_of_rows(&rows);
+        let a_inv = adj_a * (1.0 / rows[0].dot(&adj_a.column(0)));
+        let (p_dot, omega) = (self.jacobian * qd, self.omega_jacobian * qd);
+        let (jacobian_dot_qd, _) = velocity_products(
+            mech,
+            &self.p,
+            self.p_norm,
+            (&self.knees, &self.knee_tangents),
+            &a_inv,
+            (qd, &p_dot, &omega),
+        )?;
+        Ok(jacobian_dot_qd)
     }
 
     /// Platform acceleration for joint accelerations `qdd`: `J qdd + dJ/dt qd` (eq. 12).

@@ -24,7 +24,7 @@ pub use prefetch::Prefetched;
 pub use quintic::{Quintic, quintic_scaling};
 pub use spline::CubicSpline3;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
 use crate::kinematics::{KinematicsData, WorkingMode, inverse_kinematics};
@@ -134,7 +134,7 @@ impl<T: TaskTrajectory> JointTrajectory for TaskSpace<T> {
 ///
 /// The kinematics is computed once, at `(q, 0)`: `J` does not depend on the
 /// rates, so the bias `dJ/dt qd` is completed from it
-/// ([`bias_acceleration`]) instead of computing the configuration at `q`
+/// ([`KinematicsData::jacobian_dot_qd_at`]) instead of computing the configuration at `q`
 /// (three sines and cosines, the mirror centre, the singularity checks) a
 /// second time for `(q, qd)`. One LU factorisation of `J` serves both solves.
 pub fn task_to_joint(mech: &Mechanism, point: &TaskPoint, mode: WorkingMode) -> Result<JointPoint> {
@@ -144,57 +144,11 @@ pub fn task_to_joint(mech: &Mechanism, point: &TaskPoint, mode: WorkingMode) -> 
     let qd = lu
         .solve(&point.v)
         .ok_or_else(|| Error::Numerical("the Jacobian is singular".into()))?;
-    let jacobian_dot_qd = bias_acceleration(mech, &k0, &qd)?;
+    let jacobian_dot_qd = k0.jacobian_dot_qd_at(mech, &qd)?;
     let qdd = lu
         .solve(&(point.a - jacobian_dot_qd))
         .ok_or_else(|| Error::Numerical("the Jacobian is singular".into()))?;
     Ok(JointPoint { q, qd, qdd })
-}
-
-/// `dJ/dt qd` at the configuration of `k0` (kinematics computed at any
-/// rates) for the rates `qd`: the value, and the errors, of
-/// `KinematicsData::compute(mech, &k0.q, qd)?.jacobian_dot_qd`, bit for bit
-/// (the same operations in the same order: `A^{-1} = adj(A) / det A` from
-/// the rows `p - S_i`, `h_i` of the differentiated loop equation, and the
-/// overflow check of the velocity products, `dJ_w/dt qd` included), without
-/// the position-level work that `q` alone decides (`tests/suite/trajectory.rs`
-/// holds the two to equality at random states).
-fn bias_acceleration(
-    mech: &Mechanism,
-    k0: &KinematicsData,
-    qd: &Vector3<f64>,
-) -> Result<Vector3<f64>> {
-    crate::error::ensure_finite("qd", qd.as_slice())?;
-    let (p, knees, tangents) = (&k0.p, &k0.knees, &k0.knee_tangents);
-    let rows = knees.map(|s| p - s);
-    let adj_a = Matrix3::from_columns(&[
-        rows[1].cross(&rows[2]),
-        rows[2].cross(&rows[0]),
-        rows[0].cross(&rows[1]),
-    ]);
-    let det_a = rows[0].dot(&adj_a.column(0));
-    let a_inv = adj_a * (1.0 / det_a);
-    let p_dot = k0.jacobian * qd;
-    let legs = mech.legs();
-    let pd2 = p_dot.norm_squared();
-    let h = Vector3::from_fn(|i, _| {
-        let w = qd[i];
-        let d2s = legs[i].base_joint - knees[i];
-        2.0 * w * p_dot.dot(&tangents[i]) + w * w * p.dot(&d2s) - pd2
-    });
-    let jacobian_dot_qd = a_inv * h;
-    let (n, p_norm) = (&k0.n, k0.p_norm);
-    let omega = k0.omega_jacobian * qd;
-    let p_norm_dot = n.dot(&p_dot);
-    let omega_jacobian_dot_qd =
-        (2.0 / p_norm) * n.cross(&jacobian_dot_qd) - (2.0 * p_norm_dot / p_norm) * omega;
-    if !(jacobian_dot_qd.iter().chain(omega_jacobian_dot_qd.iter())).all(|v| v.is_finite()) {
-        return Err(Error::Numerical(format!(
-            "the joint rates qd = [{:e}, {:e}, {:e}] rad/s are too large: the velocity products overflow",
-            qd[0], qd[1], qd[2]
-        )));
-    }
-    Ok(jacobian_dot_qd)
 }
 
 /// Most rows [`sample_task_path`] returns (a million).
