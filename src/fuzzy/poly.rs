@@ -129,6 +129,24 @@ impl Poly {
             }
             return r;
         }
+        if self.c1 == 0.0 {
+            // Vertex form (the pieces of smf, zmf and pimf): solved about the
+            // vertex, (x - x0)^2 = (level - c0) / c2. Shifted to u first, a
+            // level of 1.7e-18 was lost against the value at u, and the
+            // crossing moved 4e-10 onto the vertex (lom 2.6e-11 of the
+            // range off, 10,000-system runs).
+            let mut r = Roots::default();
+            let s = (level - self.c0) / self.c2;
+            if s >= 0.0 {
+                let d = s.sqrt();
+                for x in [self.x0 - d, self.x0 + d] {
+                    if x > u && x < v && (r.n == 0 || x != r.x[0]) {
+                        r.push(x);
+                    }
+                }
+            }
+            return r;
+        }
         let mut p = self.shifted(u);
         p.c0 -= level;
         quadratic_roots(p.c2, p.c1, p.c0, v - u).offset(u)

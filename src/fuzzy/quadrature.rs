@@ -154,6 +154,25 @@ pub(crate) fn maximise(
             best = (y, x);
         }
     }
+    // Still rising into an end (falling from one), the function has its
+    // largest value on the stretch there: the end, with the value from
+    // inside. At a jump at the end (a step smf in a sum) the end's own value
+    // is the other side's, and the supremum is approached, not reached
+    // (exact mode's definition, docs/fuzzy.md); golden section stopped
+    // 6e-10 short of such a step (2.9e-11 of the range).
+    let (ai, bi) = (a.next_up(), b.next_down());
+    if ai < bi {
+        for (inside, end, rising) in [(bi, b, true), (ai, a, false)] {
+            let y = f(inside);
+            let d = slope(inside);
+            // Relative: a set firing at 1e-17 has all its values within
+            // any absolute tolerance of each other.
+            let reaches = y >= best.0 - 16.0 * f64::EPSILON * best.0.abs();
+            if (if rising { d > 0.0 } else { d < 0.0 }) && reaches {
+                return (y.max(best.0), end);
+            }
+        }
+    }
     // Comparing values places a smooth maximum only to about sqrt(eps) of
     // the scale; the sign of the derivative places it to the rounding of the
     // derivative. The sign of a central difference, which did this before,
@@ -161,8 +180,15 @@ pub(crate) fn maximise(
     // the third derivative over the second) put a maximum beside a
     // gbellmf's flat top (b = 2.1, where that ratio is 1,500) 1e-8 off
     // (3.8e-9 of the range; 10,000-system runs, checked with mpmath).
+    // The bracket's ends stay inside the stretch: at its ends a term's
+    // formula changes (a trimf's foot, a gbellmf's centre), and the slope
+    // there is the other side's or 0 (a maximum 3.2e-5 beside such an end
+    // was left to the central difference below, 2.3e-10 of the range off).
     let h = 1e-6 * (1.0 + best.1.abs());
-    let (l, r) = ((best.1 - 1e3 * h).max(a), (best.1 + 1e3 * h).min(b));
+    let (l, r) = (
+        (best.1 - 1e3 * h).max(a.next_up()),
+        (best.1 + 1e3 * h).min(b.next_down()),
+    );
     if let Some(found) = refine(f, slope, l, r, best) {
         return found;
     }

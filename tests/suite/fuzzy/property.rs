@@ -633,6 +633,61 @@ fn exact_mom_placed_a_maximum_beside_a_gbellmf_flat_top_by_a_central_difference(
     assert!((y - -5.615_702_558_850_804).abs() < 1e-13, "{y}");
 }
 
+/// lom of a probor whose maximum lies 3.2e-5 beside a stretch end where a
+/// trimf starts at a gbellmf's centre: the slope at the end itself is 0 by
+/// both formulas, so a bracket that reached the end did not see the slope
+/// change sign, and the central difference placed the maximum 3.5e-9 off
+/// (2.3e-10 of the range). mpmath: 0.79159906286573956.
+#[test]
+fn exact_lom_left_a_maximum_beside_a_flat_stretch_end_to_a_central_difference() {
+    let fis = include_str!("cases/lom_maximum_beside_a_stretch_end_where_the_slope_is_zero.fis");
+    let x = [1.8351801002279782, 5.585672032317212];
+    regression(fis, &x);
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(&x)
+        .unwrap()[0];
+    assert!((y - 0.791_599_062_865_739_6).abs() < 1e-13, "{y}");
+}
+
+/// mom of a sum rising into the step of an smf with `a >= b` (the NOT of
+/// it weighs more than it): the supremum is approached from the left of
+/// the step at `(a + b) / 2` and not reached, so mom is the step. The
+/// maximiser's golden section stopped 6e-10 short of it (2.9e-11 of the
+/// range); a stretch still rising into its end now has its maximum there.
+#[test]
+fn exact_mom_stopped_short_of_a_supremum_at_a_step() {
+    let fis = include_str!("cases/mom_supremum_at_a_step_smf_in_a_sum.fis");
+    let x = [-4.347991988093608];
+    regression(fis, &x);
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(&x)
+        .unwrap()[0];
+    assert_eq!(y, (13.08437396472681 + 6.856961059024494) / 2.0);
+}
+
+/// lom where a pimf's zmf foot crosses its clip level of 1.7e-18: the
+/// plateau ends at `b - (b - a) sqrt(level / 2)`, 7.757493968016591033
+/// (mpmath). Solved after shifting the piece to the cell's start, the level
+/// was lost against the piece's value there and the crossing fell on the
+/// vertex `b`, 4e-10 away (2.6e-11 of the range); pieces in vertex form
+/// are solved about the vertex now.
+#[test]
+fn exact_lom_lost_a_level_of_1e_18_against_a_zmf_piece() {
+    let fis = include_str!("cases/lom_zmf_foot_clipped_at_a_level_of_1e-18.fis");
+    let x = [3.6373702431121675];
+    regression(fis, &x);
+    let sys = spw::fuzzy::read_fis(fis).unwrap();
+    let y = CompiledSystem::new(&sys, Resolution::Exact)
+        .unwrap()
+        .eval(&x)
+        .unwrap()[0];
+    assert!((y - 7.757_493_968_016_591).abs() < 4e-15, "{y}");
+}
+
 /// A gaussmf clipped at `1 - 2^-53`, one unit below its peak: where its
 /// plateau (1.5e-8 wide) ends is decided by the rounding of `exp` near 1,
 /// and the reference counts the system without comparing it; the plateau
