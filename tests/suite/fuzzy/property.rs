@@ -466,7 +466,8 @@ fn exact_som_and_lom_on_random_systems() {
 
 /// One system the 10,000-system runs turned up, read from `cases/`: exact
 /// mode against the reference, with the tolerance of its method.
-fn regression(fis: &str, x: &[f64]) {
+/// Exact mode's value, which it returns.
+fn regression(fis: &str, x: &[f64]) -> f64 {
     let sys = spw::fuzzy::read_fis(fis).unwrap();
     let y = CompiledSystem::new(&sys, Resolution::Exact)
         .unwrap()
@@ -476,6 +477,7 @@ fn regression(fis: &str, x: &[f64]) {
     let w = sys.outputs[0].range[1] - sys.outputs[0].range[0];
     let err = (y - r).abs() / w;
     assert!(err <= tol, "exact {y}, reference {r}: {err:e} > {tol:e}");
+    y
 }
 
 /// A NOT zmf summed with a clipped pimf, both rules firing at 1.6e-4 (seed
@@ -605,12 +607,7 @@ fn reference_supremum_at_a_step_under_not() {
 #[test]
 fn reference_maximum_beside_a_gbellmf_cusp() {
     let fis = include_str!("cases/som_maximum_beside_a_gbellmf_cusp.fis");
-    regression(fis, &[-0.48763659586448904]);
-    let sys = spw::fuzzy::read_fis(fis).unwrap();
-    let y = CompiledSystem::new(&sys, Resolution::Exact)
-        .unwrap()
-        .eval(&[-0.48763659586448904])
-        .unwrap()[0];
+    let y = regression(fis, &[-0.48763659586448904]);
     assert!((y - -0.592_040_555_288_361).abs() < 1e-10, "{y}");
 }
 
@@ -624,12 +621,7 @@ fn reference_maximum_beside_a_gbellmf_cusp() {
 fn exact_mom_placed_a_maximum_beside_a_gbellmf_flat_top_by_a_central_difference() {
     let fis = include_str!("cases/mom_maximum_beside_a_gbellmf_flat_top.fis");
     let x = [-3.859705299672833, -4.865544173803469];
-    regression(fis, &x);
-    let sys = spw::fuzzy::read_fis(fis).unwrap();
-    let y = CompiledSystem::new(&sys, Resolution::Exact)
-        .unwrap()
-        .eval(&x)
-        .unwrap()[0];
+    let y = regression(fis, &x);
     assert!((y - -5.615_702_558_850_804).abs() < 1e-13, "{y}");
 }
 
@@ -642,12 +634,7 @@ fn exact_mom_placed_a_maximum_beside_a_gbellmf_flat_top_by_a_central_difference(
 fn exact_lom_left_a_maximum_beside_a_flat_stretch_end_to_a_central_difference() {
     let fis = include_str!("cases/lom_maximum_beside_a_stretch_end_where_the_slope_is_zero.fis");
     let x = [1.8351801002279782, 5.585672032317212];
-    regression(fis, &x);
-    let sys = spw::fuzzy::read_fis(fis).unwrap();
-    let y = CompiledSystem::new(&sys, Resolution::Exact)
-        .unwrap()
-        .eval(&x)
-        .unwrap()[0];
+    let y = regression(fis, &x);
     assert!((y - 0.791_599_062_865_739_6).abs() < 1e-13, "{y}");
 }
 
@@ -660,12 +647,7 @@ fn exact_lom_left_a_maximum_beside_a_flat_stretch_end_to_a_central_difference() 
 fn exact_mom_stopped_short_of_a_supremum_at_a_step() {
     let fis = include_str!("cases/mom_supremum_at_a_step_smf_in_a_sum.fis");
     let x = [-4.347991988093608];
-    regression(fis, &x);
-    let sys = spw::fuzzy::read_fis(fis).unwrap();
-    let y = CompiledSystem::new(&sys, Resolution::Exact)
-        .unwrap()
-        .eval(&x)
-        .unwrap()[0];
+    let y = regression(fis, &x);
     assert_eq!(y, (13.08437396472681 + 6.856961059024494) / 2.0);
 }
 
@@ -679,12 +661,7 @@ fn exact_mom_stopped_short_of_a_supremum_at_a_step() {
 fn exact_lom_lost_a_level_of_1e_18_against_a_zmf_piece() {
     let fis = include_str!("cases/lom_zmf_foot_clipped_at_a_level_of_1e-18.fis");
     let x = [3.6373702431121675];
-    regression(fis, &x);
-    let sys = spw::fuzzy::read_fis(fis).unwrap();
-    let y = CompiledSystem::new(&sys, Resolution::Exact)
-        .unwrap()
-        .eval(&x)
-        .unwrap()[0];
+    let y = regression(fis, &x);
     assert!((y - 7.757_493_968_016_591).abs() < 4e-15, "{y}");
 }
 
