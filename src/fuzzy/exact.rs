@@ -423,7 +423,7 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                     let t = &s.terms[0];
                     let shape = &out.slots[t.slot as usize];
                     let f = |x: f64| out.imp.apply(t.level, shape.membership(x));
-                    let slope = |x: f64| imp_slope(out.imp, t.level, shape, x);
+                    let slope = |x: f64| imp_slope(out.imp, t.level, shape.membership(x), shape, x);
                     visit.smooth_monotone(a, b, &f, &slope);
                 }
                 // A sum or probor of smooth functions is smooth on [a, b].
@@ -443,8 +443,9 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
                         let (mut acc, mut d) = (0.0, 0.0);
                         for t in terms {
                             let shape = &out.slots[t.slot as usize];
-                            let y = out.imp.apply(t.level, shape.membership(x));
-                            let dy = imp_slope(out.imp, t.level, shape, x);
+                            let m = shape.membership(x);
+                            let y = out.imp.apply(t.level, m);
+                            let dy = imp_slope(out.imp, t.level, m, shape, x);
                             d = match out.agg {
                                 AggMethod::Probor => d * (1.0 - y) + dy * (1.0 - acc),
                                 _ => d + dy,
@@ -460,12 +461,13 @@ fn sweep<V: Visitor>(out: &OutputSets, s: &mut ExactScratch, visit: &mut V) {
     }
 }
 
-/// The slope of a rule output `imp(level, mu(x))` where it is smooth: under
-/// min implication the stretch is either clipped throughout (slope 0) or not.
+/// The slope of a rule output `imp(level, mu(x))` where it is smooth, given
+/// `m = mu(x)`: under min implication the stretch is either clipped
+/// throughout (slope 0) or not.
 #[inline]
-fn imp_slope(imp: ImpMethod, level: f64, shape: &SlotShape, x: f64) -> f64 {
+fn imp_slope(imp: ImpMethod, level: f64, m: f64, shape: &SlotShape, x: f64) -> f64 {
     match imp {
-        ImpMethod::Min if shape.membership(x) >= level => 0.0,
+        ImpMethod::Min if m >= level => 0.0,
         ImpMethod::Min => shape.slope(x),
         ImpMethod::Prod => level * shape.slope(x),
     }

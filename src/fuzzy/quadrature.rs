@@ -185,17 +185,13 @@ pub(crate) fn maximise(
     // there is the other side's or 0 (a maximum 3.2e-5 beside such an end
     // was left to the central difference below, 2.3e-10 of the range off).
     let h = 1e-6 * (1.0 + best.1.abs());
-    let (l, r) = (
-        (best.1 - 1e3 * h).max(a.next_up()),
-        (best.1 + 1e3 * h).min(b.next_down()),
-    );
+    let (l, r) = ((best.1 - 1e3 * h).max(ai), (best.1 + 1e3 * h).min(bi));
     if let Some(found) = refine(f, slope, l, r, best) {
         return found;
     }
     // Where the derivative does not change sign across the bracket (a
     // maximum at a cusp, or flat to rounding): the sign of a central
-    // difference.
-    // The bracket is cut to the stretch: a maximum near one of its ends (a
+    // difference, its bracket cut to the stretch: a maximum near one of its ends (a
     // falling quadratic starting flat beside a rising curve, issue 14) was
     // left at the golden-section estimate, 1e-8 of the scale off.
     // Nearer an end than the step, a quarter of that distance: the

@@ -196,17 +196,18 @@ pub fn mf_slope(name: &str, p: &[f64], x: f64) -> f64 {
         "zmf" if p[0] < p[1] => -smf_slope(p[0], p[1], x),
         "smf" | "zmf" => 0.0,
         "pimf" => {
-            let (s, ds) = if p[0] < p[1] {
-                (smf(p[0], p[1], x), smf_slope(p[0], p[1], x))
+            // A shoulder with a >= b is a step: flat on either side.
+            let ds = if p[0] < p[1] {
+                smf_slope(p[0], p[1], x)
             } else {
-                (smf(p[0], p[1], x), 0.0)
+                0.0
             };
-            let (z, dz) = if p[2] < p[3] {
-                (zmf(p[2], p[3], x), -smf_slope(p[2], p[3], x))
+            let dz = if p[2] < p[3] {
+                -smf_slope(p[2], p[3], x)
             } else {
-                (zmf(p[2], p[3], x), 0.0)
+                0.0
             };
-            ds * z + s * dz
+            ds * zmf(p[2], p[3], x) + smf(p[0], p[1], x) * dz
         }
         _ => panic!("not a shape: {name}"),
     }
